@@ -1,0 +1,110 @@
+"""Excitations: what drives the housing, as the inertial load on the weight.
+
+Both kinds give, at any time t [s], the planar inputs of eq. (5) in the housing
+frame (model-notes.md, "Frames and the inertial load"):
+
+    f_x, f_y   specific force at the weight's axis [m/s^2] (raw accelerometer),
+    w_z        housing angular rate about the weight's axis [rad/s] (raw gyro),
+    wd_z       housing angular acceleration about that axis [rad/s^2],
+
+and the inertial torque on the weight ``A = m L (f_x sin phi - f_y cos phi) - J wd_z``.
+The bench excitation is the swing arm th(t) = amp sin(2 pi f t) in closed form; the
+IMU excitation interpolates a 6-axis table with C2 cubic splines (so wd_z, the
+spline's derivative, is continuous).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+
+@dataclasses.dataclass(frozen=True)
+class BenchExcitation:
+    """The swing arm of Section III A: th(t) = amp sin(2 pi f t) from the vertical.
+
+    Attributes:
+        freq_hz: drive frequency [Hz].
+        amp_deg: drive amplitude [deg].
+        arm_length_m: pivot-to-weight-axis distance R [m].
+        g_m_s2: gravity [m/s^2].
+    """
+
+    freq_hz: float
+    amp_deg: float
+    arm_length_m: float = 0.5
+    g_m_s2: float = 9.81
+
+    kind = "benchtop"
+
+    def arm(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arm angle [rad], rate [rad/s] and acceleration [rad/s^2] at t."""
+        w = 2 * math.pi * self.freq_hz
+        a = math.radians(self.amp_deg)
+        s, c = np.sin(w * np.asarray(t)), np.cos(w * np.asarray(t))
+        return a * s, a * w * c, -a * w * w * s
+
+    def inertial(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
+        """(f_x, f_y, w_z, wd_z) at t: f_x = R thdd + g sin th, f_y = R thd^2 + g cos th."""
+        th, thd, thdd = self.arm(t)
+        r, g = self.arm_length_m, self.g_m_s2
+        return r * thdd + g * np.sin(th), r * thd**2 + g * np.cos(th), thd, thdd
+
+
+@dataclasses.dataclass(frozen=True)
+class ImuExcitation:
+    """A raw 6-axis IMU table on the housing (mgs-recording/1 ``imu.csv``).
+
+    Attributes:
+        t_s: sample times [s], uniform, increasing.
+        acc: specific force (N, 3) [m/s^2] in the housing frame.
+        gyro: angular rate (N, 3) [rad/s] in the housing frame.
+    Only the in-plane specific force (x, y) and the rate about z act on the weight.
+    """
+
+    t_s: np.ndarray
+    acc: np.ndarray
+    gyro: np.ndarray
+
+    kind = "imu"
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t_s, float)
+        object.__setattr__(self, "_fx", CubicSpline(t, np.asarray(self.acc)[:, 0]))
+        object.__setattr__(self, "_fy", CubicSpline(t, np.asarray(self.acc)[:, 1]))
+        object.__setattr__(self, "_wz", CubicSpline(t, np.asarray(self.gyro)[:, 2]))
+        object.__setattr__(self, "_thz", self._wz.antiderivative())
+
+    @property
+    def duration_s(self) -> float:
+        """Time covered by the table [s]."""
+        return float(self.t_s[-1] - self.t_s[0])
+
+    def heading(self, t: np.ndarray | float) -> np.ndarray:
+        """Housing rotation about z since the first sample, the integral of w_z [rad]."""
+        return self._thz(np.asarray(t) + self.t_s[0])
+
+    def inertial(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
+        """(f_x, f_y, w_z, wd_z) at t (t from the first sample)."""
+        tt = np.asarray(t) + self.t_s[0]
+        return self._fx(tt), self._fy(tt), self._wz(tt), self._wz(tt, 1)
+
+
+Excitation = BenchExcitation | ImuExcitation
+
+
+def rest_angle(excitation: Excitation) -> float:
+    """The weight's start angle: at rest at the equilibrium of the initial specific
+    force, phi0 = atan2(-f_y, -f_x) (-90 deg on the bench) [rad]."""
+    fx, fy, _, _ = excitation.inertial(0.0)
+    return math.atan2(-float(fy), -float(fx))
+
+
+def inertial_torque(excitation: Excitation, t: np.ndarray | float, phi: np.ndarray | float,
+                    m_kg: float, L_m: float, J_w: float) -> np.ndarray:
+    """Inertial torque on the weight about its axis, A of model-notes.md [N m]."""
+    fx, fy, _, wdz = excitation.inertial(t)
+    return m_kg * L_m * (fx * np.sin(phi) - fy * np.cos(phi)) - J_w * wdz
