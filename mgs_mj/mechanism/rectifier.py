@@ -1,0 +1,50 @@
+"""Two-ratchet mechanical rectifier with backlash deadband and anti-return click.
+
+model-notes.md, "Mechanical rectifier": a window of total width D = deadband
+travels with the weight. Inside it the weight is free (eq. (5)). At the + edge
+moving + (or the - edge moving -) a ratchet is engaged: the spring end beta
+advances by |dphi| / eta1 and the weight feels tau_s / eta1 against its motion
+(eq. (13)). A reversal leaves the edge, so the weight crosses the whole window
+before the other ratchet engages. The click keeps beta from ever decreasing.
+
+Against an edge the one-way ratchet makes the weight's friction band asymmetric:
+at the + edge motion + is resisted by T_c + tau_s/eta1 and motion - by T_c alone.
+:func:`ratchet_band` hands that band to MuJoCo's friction constraint as a bias
+torque of half the spring term plus a symmetric friction loss, so the constraint
+solver resolves stick, slip and hold at the edge in one implicit step.
+"""
+
+from numba import njit
+
+EDGE_TOL_RAD = 1e-9
+"""A weight within this of an edge [rad] counts as against it (round-off guard)."""
+
+
+@njit(cache=True)
+def ratchet_band(edge: float, tau_s: float, T_c: float, eta1: float):
+    """(bias torque [N m], friction loss [N m]) on the weight's hinge.
+
+    edge: -1, 0 or +1 (which ratchet the weight is against); tau_s: spring moment.
+    The resulting band is [-T_c, T_c + tau_s/eta1] at the + edge, its mirror at the
+    - edge and [-T_c, T_c] inside the window.
+    """
+    half = 0.5 * max(tau_s, 0.0) / eta1 if edge != 0.0 else 0.0
+    return -edge * half, T_c + half
+
+
+@njit(cache=True)
+def advance_window(c: float, phi: float, deadband: float, eta1: float):
+    """Move the window to the weight's new angle ``phi``.
+
+    Returns (window centre [rad], edge -1/0/+1, dbeta [rad] >= 0): the part of the
+    motion beyond an edge drags the window and winds the spring by |dphi|/eta1.
+    """
+    half = 0.5 * deadband
+    u = phi - c
+    if u >= half - EDGE_TOL_RAD:
+        over = max(u - half, 0.0)
+        return c + over, 1.0, over / eta1
+    if u <= -half + EDGE_TOL_RAD:
+        over = max(-half - u, 0.0)
+        return c - over, -1.0, over / eta1
+    return c, 0.0, 0.0

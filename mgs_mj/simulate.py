@@ -1,0 +1,284 @@
+"""``run(excitation, params, load_ohm, duration_s) -> Result``: the one entry point.
+
+A run steps the MuJoCo scene of the excitation (``benchtop`` for the swing arm,
+``wrist`` for an IMU table) with the plugin hook between steps, in chunks: the drive
+table of each chunk is computed vectorised, the voltage and trace buffers are
+drained after it (to memory, or to a ``sink`` for long runs), and ``progress`` is
+told how far the run is.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from mgs_mj import model as mdl
+from mgs_mj.excitation import BenchExcitation, Excitation, ImuExcitation, rest_angle
+from mgs_mj.mechanism import layout as L
+from mgs_mj.mechanism.generator import rotor_energy
+from mgs_mj.mechanism.spring import spring_energy
+from mgs_mj.params import Params, ParamsError
+from mgs_mj.plugin import I_NTR, POST, PRE, T_FX, T_FY, T_SIZE, T_WDZ, TR_SIZE, coupling_arrays, hook
+from mgs_mj.stepper import Stepper
+
+DEFAULT_TIMESTEP = 5e-4
+DEFAULT_ROTOR_SUBSTEP = 2.5e-5
+DEFAULT_VOLTAGE_RATE_HZ = 20_000.0
+DEFAULT_TRACE_RATE_HZ = 1_000.0
+DEFAULT_STEPPER = None  # exact sinusoid; Stepper(microsteps=N) models the quantised drive
+
+
+@dataclasses.dataclass
+class Result:
+    """What a run produced. Units SI; time from the start of actuation.
+
+    Attributes:
+        v_load: load voltage [V] sampled uniformly at ``voltage_rate_hz`` from t = 0.
+        jumps: one row per spring jump, columns of ``mechanism.layout.J_*``
+            (start s, end s, energy to load J, peak rotor speed rad/s, spring work
+            during the jump J, extended 0/1).
+        trace: decimated state at ``trace_rate_hz``, columns of ``plugin.TR_*``
+            (time, drive angle, weight angle/rate, beta, rotor angle/rate, ratchet
+            edge, cumulative load energy, housing accelerometer xyz, gyro xyz).
+        audit: the energy audit (see :func:`energy_audit`).
+    """
+
+    params: Params
+    excitation: Excitation
+    load_ohm: float
+    duration_s: float
+    timestep: float
+    voltage_rate_hz: float
+    v_load: np.ndarray
+    jumps: np.ndarray
+    trace: np.ndarray
+    trace_rate_hz: float
+    audit: dict[str, float]
+    wall_s: float
+
+    @property
+    def load_energy_J(self) -> float:
+        """Electrical energy delivered to the load [J]."""
+        return self.audit["load_J"]
+
+    @property
+    def mean_power_W(self) -> float:
+        """Mean load power over the run [W]."""
+        return self.load_energy_J / self.duration_s
+
+    @property
+    def n_jumps(self) -> int:
+        """Completed spring jumps."""
+        return int(self.jumps.shape[0])
+
+    @property
+    def mean_jump_energy_J(self) -> float:
+        """Mean energy to the load per completed jump [J] (nan without jumps)."""
+        return float(self.jumps[:, L.J_E].mean()) if self.n_jumps else float("nan")
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.duration_s / self.wall_s if self.wall_s > 0 else float("inf")
+
+    def summary(self) -> dict[str, Any]:
+        """The summary.json content (issue 2's keys, plus context)."""
+        exc = self.excitation
+        ex = ({"kind": "benchtop", "freq_hz": exc.freq_hz, "amp_deg": exc.amp_deg,
+               "arm_length_m": exc.arm_length_m} if isinstance(exc, BenchExcitation)
+              else {"kind": "imu", "samples": int(len(exc.t_s))})
+        return {
+            "mean_power_W": self.mean_power_W,
+            "n_jumps": self.n_jumps,
+            "n_extended_jumps": int(self.jumps[:, L.J_EXT].sum()) if self.n_jumps else 0,
+            "mean_jump_energy_J": None if self.n_jumps == 0 else self.mean_jump_energy_J,
+            "jumps": [{"t_s": float(r[L.J_T0]), "energy_J": float(r[L.J_E]),
+                       "duration_s": float(r[L.J_T1] - r[L.J_T0]),
+                       "peak_rotor_rad_s": float(r[L.J_PEAK]), "extended": bool(r[L.J_EXT])}
+                      for r in self.jumps],
+            "energy_audit": self.audit,
+            "load_ohm": self.load_ohm,
+            "damping": self.params.damping,
+            "excitation": ex,
+            "sim_s": self.duration_s,
+            "wall_s": self.wall_s,
+            "realtime_factor": self.realtime_factor,
+            "timestep_s": self.timestep,
+            "params": self.params.as_dict(),
+        }
+
+
+def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 1200.0,
+        duration_s: float = 40.0, *, timestep: float = DEFAULT_TIMESTEP,
+        rotor_substep: float = DEFAULT_ROTOR_SUBSTEP,
+        voltage_rate_hz: float = DEFAULT_VOLTAGE_RATE_HZ,
+        trace_rate_hz: float = DEFAULT_TRACE_RATE_HZ, stepper: Stepper | None = DEFAULT_STEPPER,
+        progress: Callable[[float], None] | None = None, chunk_steps: int = 20_000) -> Result:
+    """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
+
+    Args:
+        excitation: a :class:`BenchExcitation` (swing arm) or :class:`ImuExcitation`.
+        params: model parameters (nominal hybrid when None).
+        load_ohm: load resistance R_l [ohm], > 0.
+        duration_s: simulated time [s], > 0 (an IMU table must cover it).
+        timestep: MuJoCo rigid-body step [s].
+        rotor_substep: largest RK4 sub-step of the rotor, eq. (12) [s].
+        voltage_rate_hz: least load-voltage sample rate [Hz] (rounded up to a whole
+            number of rotor sub-steps per sample).
+        trace_rate_hz: rate of the decimated state trace [Hz].
+        stepper: the arm's stepper (bench only); None drives the exact sinusoid.
+        progress: called with the completed fraction after each chunk.
+    """
+    params = params or Params.nominal()
+    _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep)
+    t_wall = time.perf_counter()
+    bench = isinstance(excitation, BenchExcitation)
+    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep)
+    d = mujoco.MjData(m)
+    drive_names = (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS
+    addr, ff_mass = _addresses(m, d, drive_names)
+    n_steps = int(round(duration_s / timestep))
+    tr_every = max(1, int(round(1.0 / (trace_rate_hz * timestep))))
+    ints, cf = coupling_arrays(addr, drive_names, int(m.sensor(mdl.ACC_SENSOR).adr[0]),
+                               int(m.sensor(mdl.GYRO_SENSOR).adr[0]), tr_every, ff_mass, timestep)
+    v_dt = 1.0 / voltage_rate_hz
+    P = L.pack_params(params, load_ohm, rotor_substep, v_dt)
+    phi0 = rest_angle(excitation)
+    S = L.initial_state(phi0)
+    d.qpos[addr["weight"][0]] = phi0
+    drive = _Drive(excitation, stepper, timestep)
+
+    vchunks, trchunks = [np.zeros(1)], []
+    jlog = np.zeros((1024, L.J_SIZE))
+    vbuf = np.zeros(int(chunk_steps * timestep / v_dt) + 4)
+    trbuf = np.zeros((chunk_steps // tr_every + 2, TR_SIZE))
+    table = np.zeros((chunk_steps + 2, T_SIZE))
+    views = (d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint, m.dof_frictionloss, d.sensordata)
+    step = mujoco.mj_step
+    n_prev = 0
+    for k0 in range(0, n_steps, chunk_steps):
+        n = min(chunk_steps, n_steps - k0)
+        table[0] = table[n_prev] if k0 else 0.0
+        table[1:n + 1] = drive.table(k0, n)
+        ints[I_NTR] = 0
+        args = (table, ints, cf, *views, S, P, vbuf, jlog, trbuf)
+        hook(1, PRE | (POST if k0 else 0), *args)
+        for j in range(1, n):
+            step(m, d)
+            hook(j + 1, POST | PRE, *args)
+        step(m, d)
+        if k0 + n == n_steps:
+            hook(n + 1, POST, *args)
+        n_prev = n
+        n_v = int(S[L.S_NEXTV]) - int(S[L.S_VBASE])
+        vchunks.append(vbuf[:n_v].copy())
+        S[L.S_VBASE] += n_v
+        trchunks.append(trbuf[: ints[I_NTR]].copy())
+        if int(S[L.S_NJ]) > jlog.shape[0] // 2:
+            jlog = np.concatenate([jlog, np.zeros_like(jlog)])
+        _check_finite(S, d, excitation)
+        if progress is not None:
+            progress(min(1.0, (k0 + n) / n_steps))
+    wall = time.perf_counter() - t_wall
+    jumps = jlog[: int(S[L.S_NJ])].copy()
+    return Result(params=params, excitation=excitation, load_ohm=load_ohm,
+                  duration_s=n_steps * timestep, timestep=timestep,
+                  voltage_rate_hz=voltage_rate_hz, v_load=np.concatenate(vchunks),
+                  jumps=jumps, trace=np.concatenate(trchunks), trace_rate_hz=1.0 / (tr_every * timestep),
+                  audit=energy_audit(S, P, float(d.qvel[addr["weight"][1]])), wall_s=wall)
+
+
+def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
+    """The energy audit of a run's final state (model-notes.md, "Energy audit") [J].
+
+    ``closure_rel`` compares the work in with everything it went to; the two
+    coupling terms ``ratchet_J`` (work the weight did on the ratchet, from MuJoCo's
+    constraint torque) and ``spring_in_J`` (work the rectifier did on the spring,
+    from the rotor integration) are reported but not used in the balance, so any
+    mismatch between them shows in the closure.
+    """
+    ke_w = 0.5 * P[L.P_J] * phid * phid
+    e_spring = spring_energy(S[L.S_BETA], S[L.S_ALPHA], P[L.P_K], P[L.P_ETA2])
+    e_rotor = rotor_energy(S[L.S_ALPHA], S[L.S_ALPHAD], P)
+    stored = ke_w + e_spring + e_rotor
+    mech = S[L.S_EWV] + S[L.S_EWC] + S[L.S_ERV]
+    w_in = S[L.S_WIN]
+    residual = w_in - (mech + S[L.S_ELOAD] + S[L.S_ECOIL] + stored)
+    return {
+        "work_in_J": float(w_in), "load_J": float(S[L.S_ELOAD]), "coil_J": float(S[L.S_ECOIL]),
+        "mechanical_losses_J": float(mech), "stored_change_J": float(stored),
+        "weight_viscous_J": float(S[L.S_EWV]), "weight_coulomb_J": float(S[L.S_EWC]),
+        "rotor_viscous_J": float(S[L.S_ERV]), "ratchet_J": float(S[L.S_WRAT]),
+        "spring_in_J": float(S[L.S_WSPR]),
+        "closure_rel": float(abs(residual) / w_in) if w_in > 0 else 0.0,
+    }
+
+
+class _Drive:
+    """Per-step drive table: the drive joints' (q, v, a) and eq. (5)'s excitation."""
+
+    def __init__(self, excitation: Excitation, stepper: Stepper | None, dt: float):
+        self.exc, self.dt = excitation, dt
+        self.stepper = stepper or Stepper(microsteps=None)
+        if isinstance(excitation, BenchExcitation):
+            _, thd0, _ = excitation.arm(0.0)
+            self.state = np.array([0.0, float(thd0)])
+
+    def table(self, k0: int, n: int) -> np.ndarray:
+        out = np.zeros((n, T_SIZE))
+        exc, dt = self.exc, self.dt
+        if isinstance(exc, BenchExcitation):
+            arm = self.stepper.follow(k0 * dt, dt, n, exc.arm, self.state)
+            th, thd, thdd = arm[:, 0], arm[:, 1], arm[:, 2]
+            out[:, 0], out[:, 1], out[:, 2] = th, thd, thdd
+            out[:, T_FX] = exc.arm_length_m * thdd + exc.g_m_s2 * np.sin(th)
+            out[:, T_FY] = exc.arm_length_m * thd**2 + exc.g_m_s2 * np.cos(th)
+            out[:, T_WDZ] = thdd
+            return out
+        t = (k0 + np.arange(n)) * dt
+        fx, fy, wz, wdz = exc.inertial(t)
+        yaw = exc.heading(t)
+        c, s = np.cos(yaw), np.sin(yaw)
+        out[:, 2] = c * fx - s * fy          # base_x acceleration (world) = R(yaw) f
+        out[:, 5] = s * fx + c * fy          # base_y acceleration
+        out[:, 6], out[:, 7], out[:, 8] = yaw, wz, wdz
+        out[:, T_FX], out[:, T_FY], out[:, T_WDZ] = fx, fy, wdz
+        return out
+
+
+def _addresses(m: mujoco.MjModel, d: mujoco.MjData, drive_names: tuple[str, ...]):
+    """(qpos, dof) addresses of the hook's joints and the drive joints' inertia."""
+    def qv(name):
+        j = m.joint(name)
+        return int(j.qposadr[0]), int(j.dofadr[0])
+
+    addr = {"weight": qv(mdl.WEIGHT_JOINT), "rotor": qv(mdl.ROTOR_JOINT), "barrel": qv(mdl.BARREL_JOINT)}
+    addr.update({name: qv(name) for name in drive_names})
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    return addr, np.array([full[addr[n][1], addr[n][1]] for n in drive_names])
+
+
+def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep) -> None:
+    for name, v in (("load_ohm", load_ohm), ("duration_s", duration_s), ("timestep", timestep),
+                    ("rotor_substep", rotor_substep)):
+        if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ParamsError(f"{name} must be a finite number > 0, got {v!r}")
+    if rotor_substep > timestep:
+        raise ParamsError(f"rotor_substep ({rotor_substep}) must not exceed timestep ({timestep})")
+    if isinstance(excitation, ImuExcitation) and duration_s > excitation.duration_s + 1e-9:
+        raise ParamsError(f"duration_s={duration_s} exceeds the IMU table's {excitation.duration_s:.3f} s")
+
+
+def _check_finite(S: np.ndarray, d: mujoco.MjData, excitation: Excitation) -> None:
+    if not (np.all(np.isfinite(S)) and np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        raise FloatingPointError(
+            f"simulation went non-finite by t={S[L.S_T]:.4f} s (rotor alpha={S[L.S_ALPHA]:.4g}, "
+            f"rate={S[L.S_ALPHAD]:.4g}); the timestep is likely too large for these parameters")
