@@ -44,6 +44,12 @@ class Params:
         eta2: spring-to-rotor ratio (12:60); b_gt_Nms: rotor viscous loss [N m s].
     Rig:
         arm_length_m: swing-arm radius to the weight's axis [m]; g_m_s2: gravity.
+    Extensions (not in the paper; 0 reproduces it):
+        L_coil_H: coil inductance [H] (the paper neglects it, Section II B);
+        b_gt2_Nms2: quadratic rotor drag, T = -b_gt2 alphad |alphad| [N m s^2];
+        T_cgt_Nm: rotor Coulomb friction [N m];
+        detent_asym: well-to-well detent imbalance e, T_d = -T_D (1 + e cos p alpha)
+            sin 2 p alpha (manufacturing imperfection, Section III A) [-].
     """
 
     m_kg: float
@@ -64,6 +70,12 @@ class Params:
     arm_length_m: float
     g_m_s2: float
     damping: str = "hybrid"
+    # Extensions beyond the paper's model (0 = the paper's model); the discrepancy
+    # catalogue (mgs_mj/diagnose) switches them on.
+    L_coil_H: float = 0.0
+    b_gt2_Nms2: float = 0.0
+    T_cgt_Nm: float = 0.0
+    detent_asym: float = 0.0
 
     # ---- construction -------------------------------------------------------------
     @classmethod
@@ -167,7 +179,8 @@ class Params:
         _check_damping(self.damping)
         positive = ("m_kg", "I_cm_kg_m2", "L_m", "eta1", "k_Nm_per_rad", "I_gt_kg_m2",
                     "Phi_max_Vs", "R_c_ohm", "eta2", "arm_length_m")
-        nonneg = ("b_m_Nms", "T_c_Nm", "deadband_deg", "T_D_Nm", "b_gt_Nms", "g_m_s2")
+        nonneg = ("b_m_Nms", "T_c_Nm", "deadband_deg", "T_D_Nm", "b_gt_Nms", "g_m_s2",
+                  "L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym")
         for name in positive + nonneg:
             v = getattr(self, name)
             if not math.isfinite(v):
@@ -178,6 +191,8 @@ class Params:
                 raise ParamsError(f"{name} must be >= 0, got {v}")
         if self.pole_pairs < 1:
             raise ParamsError(f"pole_pairs must be a positive integer, got {self.pole_pairs}")
+        if self.detent_asym >= 1:
+            raise ParamsError(f"detent_asym must be < 1, got {self.detent_asym}")
         if self.deadband_deg >= 360:
             raise ParamsError(f"deadband_deg must be < 360, got {self.deadband_deg}")
 

@@ -205,7 +205,7 @@ def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
     """
     ke_w = 0.5 * P[L.P_J] * phid * phid
     e_spring = spring_energy(S[L.S_BETA], S[L.S_ALPHA], P[L.P_K], P[L.P_ETA2])
-    e_rotor = rotor_energy(S[L.S_ALPHA], S[L.S_ALPHAD], P)
+    e_rotor = rotor_energy(S[L.S_ALPHA], S[L.S_ALPHAD], S[L.S_I], P)
     stored = ke_w + e_spring + e_rotor
     mech = S[L.S_EWV] + S[L.S_EWC] + S[L.S_ERV]
     w_in = S[L.S_WIN]

@@ -23,7 +23,9 @@ P_TD, P_RC, P_ETA2, P_BGT = 11, 12, 13, 14   # detent [N m], coil [ohm], ratio, 
 P_RL = 15                                # load [ohm], eq. (14)
 P_H = 16                                 # rotor sub-step while the rotor runs [s]
 P_VDT = 17                               # load-voltage sample interval [s]
-P_SIZE = 18
+P_LC, P_BGT2, P_TCGT, P_DASYM = 18, 19, 20, 21   # extensions: coil L [H], quadratic and
+                                         # Coulomb rotor drag, detent imbalance
+P_SIZE = 22
 
 # ---- state vector S -----------------------------------------------------------------
 S_T = 0                  # time [s]
@@ -49,7 +51,8 @@ S_NJ = 22                # jumps logged
 S_NEXTV = 23             # index of the next voltage sample (at S_NEXTV * P_VDT)
 S_VBASE = 24             # voltage sample index at the start of the caller's buffer
 S_PHID = 25              # weight rate at the last step [rad/s]
-S_SIZE = 26
+S_I = 26                 # coil current [A] (a state only with coil inductance)
+S_SIZE = 27
 
 # jump log columns
 J_T0, J_T1, J_E, J_PEAK, J_WIND, J_EXT = range(6)
@@ -76,6 +79,8 @@ def pack_params(params: Params, load_ohm: float, rotor_substep_s: float,
     P[P_RL] = load_ohm
     P[P_H] = rotor_substep_s
     P[P_VDT] = voltage_dt_s
+    P[P_LC], P[P_BGT2], P[P_TCGT] = params.L_coil_H, params.b_gt2_Nms2, params.T_cgt_Nm
+    P[P_DASYM] = params.detent_asym
     return P
 
 

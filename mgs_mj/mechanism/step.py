@@ -35,6 +35,9 @@ from mgs_mj.mechanism.layout import (
     P_ETA2,
     P_H,
     P_K,
+    P_LC,
+    P_RC,
+    P_RL,
     P_TC,
     P_VDT,
     QUIET_ROTOR_RAD_S,
@@ -48,6 +51,7 @@ from mgs_mj.mechanism.layout import (
     S_ERV,
     S_EWC,
     S_EWV,
+    S_I,
     S_INJ,
     S_NEXTV,
     S_PHI,
@@ -94,22 +98,25 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
 
     quiet = S[S_INJ] == 0.0 and abs(S[S_ALPHAD]) < QUIET_ROTOR_RAD_S
     n = 1 if quiet else max(1, int(math.ceil(dt / P[P_H] - 1e-9)))
+    if P[P_LC] > 0.0:  # keep RK4 inside the coil's L/R time constant
+        n = max(n, int(math.ceil(dt * (P[P_RC] + P[P_RL]) / P[P_LC] - 1e-9)))
     h = dt / n
     rate = dbeta / dt
-    alpha, alphad, beta = S[S_ALPHA], S[S_ALPHAD], S[S_BETA]
-    v0 = load_voltage(alpha, alphad, P)
+    alpha, alphad, beta, cur = S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I]
+    v0 = load_voltage(alpha, alphad, cur, P)
     for i in range(n):
         t0 = S[S_T] + i * h
-        alpha, alphad, e_l, e_c, e_v, w_s = rotor_rk4(alpha, alphad, beta + rate * i * h, rate, h, P)
+        b0 = beta + rate * i * h
+        alpha, alphad, cur, e_l, e_c, e_v, w_s = rotor_rk4(alpha, alphad, cur, b0, rate, h, P)
         S[S_ELOAD] += e_l
         S[S_ECOIL] += e_c
         S[S_ERV] += e_v
         S[S_WSPR] += w_s
         update_jump(S, P, t0 + h, alpha, alphad, h, jlog)
-        v1 = load_voltage(alpha, alphad, P)
+        v1 = load_voltage(alpha, alphad, cur, P)
         _sample_voltage(S, P, t0, h, v0, v1, vlog)
         v0 = v1
-    S[S_ALPHA], S[S_ALPHAD], S[S_BETA] = alpha, alphad, beta + dbeta
+    S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I] = alpha, alphad, beta + dbeta, cur
     S[S_T] = S[S_T] + dt
 
 
