@@ -1,0 +1,198 @@
+"""``mgs-mj``: the command line. Thin: parses, calls the package, prints; no physics.
+
+Bad input (a non-positive load, an unknown or non-finite parameter, a malformed
+recording) ends with a one-line ``mgs-mj: error: ...`` and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+EXIT_USAGE = 2
+
+
+def _positive(name: str) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text}")
+        return v
+    return parse
+
+
+def _add_model_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--load", type=_positive("--load"), default=1200.0, help="load resistance R_l [ohm] (1200)")
+    p.add_argument("--damping", choices=("hybrid", "viscous"), default="hybrid",
+                   help="weight bearing losses of eq. (5): hybrid viscous+Coulomb (default) or viscous-only")
+    p.add_argument("--params", type=Path, help="JSON file overriding any subset of the parameters")
+    p.add_argument("--timestep", type=_positive("--timestep"), default=5e-4, help="rigid-body step [s] (5e-4)")
+    p.add_argument("--out", type=Path, help="output run directory")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``mgs-mj: error: ...``, exit 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        print(f"mgs-mj: error: {message}", file=sys.stderr)
+        sys.exit(EXIT_USAGE)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    ap = _Parser(prog="mgs-mj", description="MuJoCo testbench for the Kinetron MGS.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    b = sub.add_parser("bench", help="virtual bench-top swing-arm run")
+    b.add_argument("--freq", type=_positive("--freq"), default=1.1, help="drive frequency [Hz] (1.1)")
+    b.add_argument("--amp", type=_positive("--amp"), default=25.0, help="drive amplitude [deg] (25)")
+    b.add_argument("--duration", type=_positive("--duration"), default=40.0, help="simulated time [s] (40)")
+    b.add_argument("--microsteps", type=int, default=None,
+                   help="model the stepper with this many microsteps per full step (default: exact sinusoid)")
+    b.add_argument("--report", action="store_true", help="write report.html into the run directory")
+    _add_model_args(b)
+
+    i = sub.add_parser("imu", help="IMU-driven (human motion) run")
+    i.add_argument("source", type=Path, help="imu.csv or an mgs-recording/1 directory")
+    i.add_argument("--duration", type=_positive("--duration"), default=None,
+                   help="simulated time [s] (default: the whole table)")
+    i.add_argument("--report", action="store_true", help="write report.html into the run directory")
+    _add_model_args(i)
+
+    s = sub.add_parser("bench-speed", help="speed benchmark: realtime factor and speed-up over the reference")
+    s.add_argument("--duration", type=_positive("--duration"), default=40.0)
+    s.add_argument("--skip-reference", action="store_true", help="do not time the scipy reference")
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mgs-mj`` console script."""
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    from mgs_mj.params import ParamsError
+    from mgs_mj.recording import RecordingError
+
+    try:
+        return _COMMANDS[args.command](args)
+    except (ParamsError, RecordingError, FileNotFoundError, ValueError) as exc:
+        print(f"mgs-mj: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("mgs-mj: interrupted", file=sys.stderr)
+        return 130
+
+
+def _params(args: argparse.Namespace):
+    from mgs_mj.params import Params
+
+    if args.params is not None:
+        return Params.from_file(args.params, damping=args.damping)
+    return Params.nominal(args.damping)
+
+
+def _progress(args: argparse.Namespace, what: str) -> Callable[[float], None] | None:
+    if getattr(args, "quiet", False) or not sys.stderr.isatty():
+        return None
+    import time
+
+    t0 = time.perf_counter()
+
+    def show(frac: float) -> None:
+        el = time.perf_counter() - t0
+        eta = el * (1 - frac) / frac if frac > 0 else float("nan")
+        bar = "#" * int(30 * frac)
+        print(f"\r{what} [{bar:<30}] {100 * frac:5.1f}%  eta {eta:5.1f} s", end="", file=sys.stderr)
+        if frac >= 1:
+            print(file=sys.stderr)
+    return show
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from mgs_mj.excitation import BenchExcitation
+    from mgs_mj.simulate import run
+    from mgs_mj.stepper import Stepper
+
+    params = _params(args)
+    if args.microsteps is not None and args.microsteps < 1:
+        raise ValueError(f"--microsteps must be a positive integer, got {args.microsteps}")
+    exc = BenchExcitation(args.freq, args.amp, params.arm_length_m, params.g_m_s2)
+    stepper = Stepper(microsteps=args.microsteps) if args.microsteps else None
+    result = run(exc, params, args.load, args.duration, timestep=args.timestep, stepper=stepper,
+                 progress=_progress(args, "bench"))
+    out = args.out or Path("runs") / (f"bench-{args.freq:g}Hz-{args.amp:g}deg-{args.load:g}ohm-"
+                                      f"{params.damping}")
+    return _finish(result, out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg")
+
+
+def _cmd_imu(args: argparse.Namespace) -> int:
+    from mgs_mj.recording import read_imu_csv, read_recording
+    from mgs_mj.simulate import run
+
+    params = _params(args)
+    src = args.source
+    if src.is_dir():
+        rec = read_recording(src)
+        if rec.imu is None:
+            raise ValueError(f"{src}: recording excitation is {rec.excitation!r}, not 'imu'")
+        table = rec.imu
+    else:
+        table = read_imu_csv(src)
+    exc = table.to_excitation()
+    duration = args.duration or exc.duration_s
+    result = run(exc, params, args.load, duration, timestep=args.timestep, progress=_progress(args, "imu"))
+    out = args.out or Path("runs") / f"imu-{src.stem or src.name}-{args.load:g}ohm-{params.damping}"
+    return _finish(result, out, args, f"imu {src}")
+
+
+def _finish(result, out: Path, args: argparse.Namespace, what: str) -> int:
+    from mgs_mj.runs import write_run
+
+    write_run(result, out)
+    print(format_summary(result, what))
+    print(f"  wrote           {out}/ (mgs-recording/1 + summary.json)")
+    if getattr(args, "report", False):
+        from mgs_mj.report import write_report
+
+        page = write_report(out)
+        print(f"  report          {page}")
+    return 0
+
+
+def format_summary(result, what: str) -> str:
+    """The short human summary printed after a run."""
+    a = result.audit
+    mj = result.mean_jump_energy_J
+    jumps = (f"{result.n_jumps} ({int(result.jumps[:, 5].sum())} extended), mean {mj * 1e6:.1f} uJ to the load"
+             if result.n_jumps else "none")
+    return "\n".join([
+        f"mgs-mj {what}, {result.load_ohm:g} ohm, {result.params.damping}, {result.duration_s:g} s",
+        f"  mean power      {result.mean_power_W * 1e6:.3f} uW",
+        f"  spring jumps    {jumps}",
+        f"  energy audit    work in {a['work_in_J'] * 1e3:.3f} mJ = load {a['load_J'] * 1e3:.3f} + coil "
+        f"{a['coil_J'] * 1e3:.3f} + mech. losses {a['mechanical_losses_J'] * 1e3:.3f} + stored "
+        f"{a['stored_change_J'] * 1e3:.3f} mJ (closure {a['closure_rel'] * 100:.3f} %)",
+        f"  speed           {result.duration_s:g} s simulated in {result.wall_s:.2f} s "
+        f"({result.realtime_factor:.0f}x real time)",
+    ])
+
+
+def _cmd_bench_speed(args: argparse.Namespace) -> int:
+    from mgs_mj.benchmark import bench_speed
+
+    bench_speed(args.duration, with_reference=not args.skip_reference)
+    return 0
+
+
+_COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "bench": _cmd_bench, "imu": _cmd_imu, "bench-speed": _cmd_bench_speed,
+}
+
+if __name__ == "__main__":
+    sys.exit(main())
