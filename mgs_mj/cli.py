@@ -7,12 +7,18 @@ recording) ends with a one-line ``mgs-mj: error: ...`` and exit status 2.
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 EXIT_USAGE = 2
+
+SUBCOMMAND_MODULES = ()
+"""Modules that add sub-commands: each has ``add_cli(subparsers)``, which adds its
+parsers with ``set_defaults(func=handler)``; ``handler(args) -> int``. They keep
+heavy imports inside their handlers so ``mgs-mj --help`` stays fast."""
 
 
 def _positive(name: str) -> Callable[[str], float]:
@@ -69,6 +75,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench-speed", help="speed benchmark: realtime factor and speed-up over the reference")
     s.add_argument("--duration", type=_positive("--duration"), default=40.0)
     s.add_argument("--skip-reference", action="store_true", help="do not time the scipy reference")
+    for name, cmd in (("bench", _cmd_bench), ("imu", _cmd_imu), ("bench-speed", _cmd_bench_speed)):
+        sub.choices[name].set_defaults(func=cmd)
+    for module in SUBCOMMAND_MODULES:
+        importlib.import_module(module).add_cli(sub)
     return ap
 
 
@@ -80,7 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mgs_mj.recording import RecordingError
 
     try:
-        return _COMMANDS[args.command](args)
+        return args.func(args)
     except (ParamsError, RecordingError, FileNotFoundError, ValueError) as exc:
         print(f"mgs-mj: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -188,11 +198,6 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
 
     bench_speed(args.duration, with_reference=not args.skip_reference)
     return 0
-
-
-_COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
-    "bench": _cmd_bench, "imu": _cmd_imu, "bench-speed": _cmd_bench_speed,
-}
 
 if __name__ == "__main__":
     sys.exit(main())
