@@ -156,7 +156,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
 
     vchunks, trchunks = [np.zeros(1)], []
     jlog = np.zeros((1024, L.J_SIZE))
-    vbuf = np.zeros(int(chunk_steps * timestep / v_dt) + 4)
+    vbuf = np.zeros(int((chunk_steps + 2) * timestep / v_dt) + 8)
     trbuf = np.zeros((chunk_steps // tr_every + 2, TR_SIZE))
     table = np.zeros((chunk_steps + 2, T_SIZE))
     views = (d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint, m.dof_frictionloss, d.sensordata)
@@ -177,6 +177,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
             hook(n + 1, POST, *args)
         n_prev = n
         n_v = int(S[L.S_NEXTV]) - int(S[L.S_VBASE])
+        if n_v > vbuf.size:
+            raise RuntimeError(f"voltage buffer overflow ({n_v} > {vbuf.size} samples in a chunk)")
         vchunks.append(vbuf[:n_v].copy())
         S[L.S_VBASE] += n_v
         trchunks.append(trbuf[: ints[I_NTR]].copy())

@@ -5,7 +5,8 @@ than half a detent period (pi / (2 p)) from the well's centre, and ends when
 |alphad| has stayed below JUMP_QUIET_RAD_S for JUMP_QUIET_S; its energy is the load
 energy in between. A jump is *extended* (paper Fig. 7) when the weight rewinds the
 spring during the release by more than EXTENDED_WIND_FRACTION of the energy the
-jump delivers, so the first release is overlaid with a second, degenerate one.
+spring holds at break-away, (T_D / eta2)^2 / (2 k), so the first release is
+overlaid with a second, degenerate one.
 """
 
 import math
@@ -22,7 +23,10 @@ from mgs_mj.mechanism.layout import (
     J_WIND,
     JUMP_QUIET_RAD_S,
     JUMP_QUIET_S,
+    P_ETA2,
+    P_K,
     P_POLES,
+    P_TD,
     S_ELOAD,
     S_INJ,
     S_JE0,
@@ -60,7 +64,8 @@ def update_jump(S, P, t: float, alpha: float, alphad: float, h: float, jlog) -> 
             wind = S[S_WSPR] - S[S_JW0]
             jlog[n, J_T0], jlog[n, J_T1] = S[S_JT0], t
             jlog[n, J_E], jlog[n, J_PEAK], jlog[n, J_WIND] = energy, S[S_JPEAK], wind
-            jlog[n, J_EXT] = 1.0 if wind > EXTENDED_WIND_FRACTION * energy else 0.0
+            e_break = 0.5 * (P[P_TD] / P[P_ETA2]) ** 2 / P[P_K]
+            jlog[n, J_EXT] = 1.0 if wind > EXTENDED_WIND_FRACTION * e_break else 0.0
         S[S_NJ] = n + 1
         S[S_INJ] = 0.0
         S[S_WELL] = period * round(alpha / period)

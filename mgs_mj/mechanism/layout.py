@@ -61,7 +61,7 @@ J_SIZE = 6
 # jump detector constants (shared with the reference integrator's definition)
 JUMP_QUIET_RAD_S = 5.0       # rotor "quiet" below this speed [rad/s]
 JUMP_QUIET_S = 0.010         # ... for this long ends a jump [s]
-EXTENDED_WIND_FRACTION = 0.5  # spring work during a jump > this x its load energy: extended
+EXTENDED_WIND_FRACTION = 0.5  # spring rewound during a jump > this x its break-away energy: extended
 QUIET_ROTOR_RAD_S = 20.0     # below this, outside a jump, one rotor sub-step per rigid step
 
 
@@ -89,5 +89,5 @@ def initial_state(phi0: float) -> np.ndarray:
     relaxed, rotor at rest in the detent well at alpha = 0."""
     S = np.zeros(S_SIZE)
     S[S_PHI] = S[S_C] = phi0
-    S[S_NEXTV] = 1.0  # sample 0 (t = 0, rotor at rest) is 0 V
+    S[S_NEXTV] = S[S_VBASE] = 1.0  # sample 0 (t = 0, rotor at rest) is 0 V, not buffered
     return S

@@ -127,7 +127,7 @@ def _sample_voltage(S, P, t0: float, h: float, v0: float, v1: float, vlog) -> No
     while True:
         j = int(S[S_NEXTV])
         ts = j * vdt
-        if ts > t0 + h * (1.0 + 1e-9):
+        if ts > t0 + h + 1e-6 * vdt:  # round-off guard; samples are vdt apart
             return
         k = j - int(S[S_VBASE])
         if k < vlog.shape[0]:
