@@ -16,15 +16,24 @@ code on numpy views of mjModel/mjData:
 
 The band must be in place before ``mj_step`` (MuJoCo builds its friction rows in
 the position stage), so the hook runs between steps rather than as a MuJoCo
-callback. Scheme (README, "Numerical scheme"): implicitfast rigid bodies at dt,
-noslip friction for stick/slip and the ratchet band, the rotor in RK4 sub-steps
-inside the hook.
+callback. :func:`run_steps` runs a chunk of steps as one compiled loop that calls
+MuJoCo's C ``mj_step`` through ctypes (the same function the Python bindings call),
+which saves the Python loop and the numba dispatch per step.
+
+Scheme (README, "Numerical scheme"): implicitfast rigid bodies at dt, noslip
+friction for stick/slip and the ratchet band, the rotor in RK4 sub-steps inside the
+hook.
 """
 
 from __future__ import annotations
 
+import ctypes
+import functools
+import glob
 import math
+import os
 
+import mujoco
 import numpy as np
 from numba import njit
 
@@ -113,3 +122,34 @@ def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], ac
     cf[C_FF:C_FF + len(drive)] = ff_mass
     cf[C_DT] = dt
     return ints, cf
+
+
+@njit(cache=True)
+def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qvel, qfrc_applied,
+              qfrc_constraint, frictionloss, sensordata, S, P, vlog, jlog, trace):
+    """n rigid steps with the hook between them; table[1:n+1] are their drive rows and
+    table[0] the previous step's (posted first when ``post_first``); the last step is
+    posted when ``post_last``. ``step(mp, dp)`` is MuJoCo's C mj_step."""
+    args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, sensordata, S, P, vlog,
+            jlog, trace)
+    hook(1, PRE | (POST if post_first else 0), *args)
+    for j in range(1, n):
+        step(mp, dp)
+        hook(j + 1, POST | PRE, *args)
+    step(mp, dp)
+    if post_last:
+        hook(n + 1, POST, *args)
+
+
+@functools.cache
+def mj_step_c():
+    """MuJoCo's C ``mj_step(const mjModel*, mjData*)`` from the wheel's libmujoco, for
+    compiled loops (pass ``model._address``, ``data._address``)."""
+    here = os.path.dirname(mujoco.__file__)
+    libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")) + glob.glob(os.path.join(here, "libmujoco*.dylib")))
+    if not libs:
+        raise RuntimeError(f"cannot find libmujoco in {here}")
+    fn = ctypes.CDLL(libs[0]).mj_step
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    return fn

@@ -24,7 +24,7 @@ from mgs_mj.mechanism import layout as L
 from mgs_mj.mechanism.generator import rotor_energy
 from mgs_mj.mechanism.spring import spring_energy
 from mgs_mj.params import Params, ParamsError
-from mgs_mj.plugin import I_NTR, POST, PRE, T_FX, T_FY, T_SIZE, T_WDZ, TR_SIZE, coupling_arrays, hook
+from mgs_mj.plugin import I_NTR, T_FX, T_FY, T_SIZE, T_WDZ, TR_SIZE, coupling_arrays, mj_step_c, run_steps
 from mgs_mj.stepper import Stepper
 
 DEFAULT_TIMESTEP = 5e-4
@@ -160,21 +160,15 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     trbuf = np.zeros((chunk_steps // tr_every + 2, TR_SIZE))
     table = np.zeros((chunk_steps + 2, T_SIZE))
     views = (d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint, m.dof_frictionloss, d.sensordata)
-    step = mujoco.mj_step
+    step = mj_step_c()
     n_prev = 0
     for k0 in range(0, n_steps, chunk_steps):
         n = min(chunk_steps, n_steps - k0)
         table[0] = table[n_prev] if k0 else 0.0
         table[1:n + 1] = drive.table(k0, n)
         ints[I_NTR] = 0
-        args = (table, ints, cf, *views, S, P, vbuf, jlog, trbuf)
-        hook(1, PRE | (POST if k0 else 0), *args)
-        for j in range(1, n):
-            step(m, d)
-            hook(j + 1, POST | PRE, *args)
-        step(m, d)
-        if k0 + n == n_steps:
-            hook(n + 1, POST, *args)
+        run_steps(step, m._address, d._address, n, k0 > 0, k0 + n == n_steps, table, ints, cf, *views, S, P,
+                  vbuf, jlog, trbuf)
         n_prev = n
         n_v = int(S[L.S_NEXTV]) - int(S[L.S_VBASE])
         if n_v > vbuf.size:

@@ -127,3 +127,27 @@ def test_extended_jumps_need_more_than_the_bench_grid():
     assert hard.jumps[:, L.J_EXT].sum() >= hard.n_jumps // 2 > 0
     # an extended jump lasts as long or longer and delivers more than a plain one
     assert hard.jumps[hard.jumps[:, L.J_EXT] == 1, L.J_E].mean() > mild.jumps[:, L.J_E].mean()
+
+
+@pytest.mark.slow
+def test_agrees_with_the_reference_integrator(bench_run_40s):
+    """Against scipy solve_ivp with restarts at every event (mgs_mj.reference), at
+    1.25 Hz / 25 deg / 1200 ohm over 40 s: power within 3 %, jump energy within 2 %."""
+    from mgs_mj.reference import simulate_reference
+
+    ref = simulate_reference(Params.nominal(), BenchExcitation(1.25, 25.0), 1200.0, 40.0)
+    assert abs(bench_run_40s.mean_power_W / ref.mean_power_W - 1) < 0.03
+    assert abs(bench_run_40s.mean_jump_energy_J / ref.mean_jump_energy_J - 1) < 0.02
+
+
+@pytest.mark.slow
+def test_same_whole_jumps_as_the_reference_at_weak_excitation():
+    """1.25 Hz / 12.5 deg: power comes in a few whole jumps, so friction creep or a
+    soft stiction model would show as an extra or a missing jump."""
+    from mgs_mj.reference import simulate_reference
+
+    exc = BenchExcitation(1.25, 12.5)
+    ref = simulate_reference(Params.nominal(), exc, 1200.0, 40.0)
+    ours = run(exc, load_ohm=1200.0, duration_s=40.0)
+    assert ours.n_jumps == len(ref.jumps) > 0
+    np.testing.assert_allclose(ours.jumps[:, L.J_T0], [j[0] for j in ref.jumps], atol=0.02)
