@@ -150,4 +150,6 @@ def test_same_whole_jumps_as_the_reference_at_weak_excitation():
     ref = simulate_reference(Params.nominal(), exc, 1200.0, 40.0)
     ours = run(exc, load_ohm=1200.0, duration_s=40.0)
     assert ours.n_jumps == len(ref.jumps) > 0
-    np.testing.assert_allclose(ours.jumps[:, L.J_T0], [j[0] for j in ref.jumps], atol=0.02)
+    # and each within one drive period of the reference's (a release may fall on the
+    # neighbouring stroke: break-away is a threshold crossing)
+    np.testing.assert_allclose(ours.jumps[:, L.J_T0], [j[0] for j in ref.jumps], atol=1 / 1.25)
