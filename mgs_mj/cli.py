@@ -15,7 +15,7 @@ from pathlib import Path
 
 EXIT_USAGE = 2
 
-SUBCOMMAND_MODULES = ("mgs_mj.sweep",)
+SUBCOMMAND_MODULES = ("mgs_mj.sweep", "mgs_mj.render", "mgs_mj.report")
 """Modules that add sub-commands: each has ``add_cli(subparsers)``, which adds its
 parsers with ``set_defaults(func=handler)``; ``handler(args) -> int``. They keep
 heavy imports inside their handlers so ``mgs-mj --help`` stays fast."""
@@ -134,11 +134,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         raise ValueError(f"--microsteps must be a positive integer, got {args.microsteps}")
     exc = BenchExcitation(args.freq, args.amp, params.arm_length_m, params.g_m_s2)
     stepper = Stepper(microsteps=args.microsteps) if args.microsteps else None
-    result = run(exc, params, args.load, args.duration, timestep=args.timestep, stepper=stepper,
-                 progress=_progress(args, "bench"))
     out = args.out or Path("runs") / (f"bench-{args.freq:g}Hz-{args.amp:g}deg-{args.load:g}ohm-"
                                       f"{params.damping}")
-    return _finish(result, out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg")
+    return _run_and_write(lambda: run(exc, params, args.load, args.duration, timestep=args.timestep,
+                                      stepper=stepper, progress=_progress(args, "bench")),
+                          out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg")
 
 
 def _cmd_imu(args: argparse.Namespace) -> int:
@@ -156,15 +156,24 @@ def _cmd_imu(args: argparse.Namespace) -> int:
         table = read_imu_csv(src)
     exc = table.to_excitation()
     duration = args.duration or exc.duration_s
-    result = run(exc, params, args.load, duration, timestep=args.timestep, progress=_progress(args, "imu"))
     out = args.out or Path("runs") / f"imu-{src.stem or src.name}-{args.load:g}ohm-{params.damping}"
-    return _finish(result, out, args, f"imu {src}")
+    return _run_and_write(lambda: run(exc, params, args.load, duration, timestep=args.timestep,
+                                      progress=_progress(args, "imu")), out, args, f"imu {src}")
 
 
-def _finish(result, out: Path, args: argparse.Namespace, what: str) -> int:
+def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str) -> int:
+    """Run; write the run directory (the partial one, marked failed, if a guard trips)."""
     from mgs_mj.runs import write_run
+    from mgs_mj.simulate import SimulationError
 
-    write_run(result, out)
+    try:
+        result = simulate()
+    except SimulationError as exc:
+        write_run(exc.partial, out, {"status": "failed", "error": str(exc)})
+        print(f"mgs-mj: error: {exc}", file=sys.stderr)
+        print(f"mgs-mj: the run up to t={exc.partial.duration_s:g} s is in {out}/", file=sys.stderr)
+        return 1
+    write_run(result, out, {"status": "complete"})
     print(format_summary(result, what))
     print(f"  wrote           {out}/ (mgs-recording/1 + summary.json)")
     if getattr(args, "report", False):

@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
-from mgs_mj.mechanism.layout import P_J, P_L, P_M, S_ALPHA, S_ALPHAD, S_BETA, S_EDGE, S_ELOAD, S_PHI, S_T
+from mgs_mj.mechanism.layout import P_J, P_L, P_M, S_ALPHA, S_ALPHAD, S_BETA, S_EDGE, S_ELOAD, S_FAIL, S_PHI, S_T
 from mgs_mj.mechanism.step import mechanism_step, weight_band
 
 # ints slots: qpos / dof addresses of the joints the hook touches, sensors, counters
@@ -129,13 +129,16 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
               qfrc_constraint, frictionloss, sensordata, S, P, vlog, jlog, trace):
     """n rigid steps with the hook between them; table[1:n+1] are their drive rows and
     table[0] the previous step's (posted first when ``post_first``); the last step is
-    posted when ``post_last``. ``step(mp, dp)`` is MuJoCo's C mj_step."""
+    posted when ``post_last``. ``step(mp, dp)`` is MuJoCo's C mj_step. Stops early when
+    a guard trips (S[S_FAIL])."""
     args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, sensordata, S, P, vlog,
             jlog, trace)
     hook(1, PRE | (POST if post_first else 0), *args)
     for j in range(1, n):
         step(mp, dp)
         hook(j + 1, POST | PRE, *args)
+        if S[S_FAIL] != 0.0:
+            return
     step(mp, dp)
     if post_last:
         hook(n + 1, POST, *args)

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -24,7 +26,7 @@ from mgs_mj.mechanism import layout as L
 from mgs_mj.mechanism.generator import rotor_energy
 from mgs_mj.mechanism.spring import spring_energy
 from mgs_mj.params import Params, ParamsError
-from mgs_mj.plugin import I_NTR, T_FX, T_FY, T_SIZE, T_WDZ, TR_SIZE, coupling_arrays, mj_step_c, run_steps
+from mgs_mj.plugin import I_K, I_NTR, T_FX, T_FY, T_SIZE, T_WDZ, TR_SIZE, coupling_arrays, mj_step_c, run_steps
 from mgs_mj.stepper import Stepper
 
 DEFAULT_TIMESTEP = 5e-4
@@ -61,6 +63,7 @@ class Result:
     trace_rate_hz: float
     audit: dict[str, float]
     wall_s: float
+    peak_memory_MiB: float = float("nan")
 
     @property
     def load_energy_J(self) -> float:
@@ -109,6 +112,7 @@ class Result:
             "sim_s": self.duration_s,
             "wall_s": self.wall_s,
             "realtime_factor": self.realtime_factor,
+            "peak_memory_MiB": self.peak_memory_MiB,
             "timestep_s": self.timestep,
             "params": self.params.as_dict(),
         }
@@ -119,7 +123,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         rotor_substep: float = DEFAULT_ROTOR_SUBSTEP,
         voltage_rate_hz: float = DEFAULT_VOLTAGE_RATE_HZ,
         trace_rate_hz: float = DEFAULT_TRACE_RATE_HZ, stepper: Stepper | None = DEFAULT_STEPPER,
-        progress: Callable[[float], None] | None = None, chunk_steps: int = 20_000) -> Result:
+        progress: Callable[[float], None] | None = None, chunk_steps: int = 20_000,
+        sink: MemorySink | DiskSink | None = None, audit_bound: float = 0.05) -> Result:
     """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
 
     Args:
@@ -134,6 +139,15 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         trace_rate_hz: rate of the decimated state trace [Hz].
         stepper: the arm's stepper (bench only); None drives the exact sinusoid.
         progress: called with the completed fraction after each chunk.
+        chunk_steps: rigid steps per compiled chunk (between progress reports/guards).
+        sink: where voltage and trace go (:class:`MemorySink` by default; a
+            :class:`DiskSink` keeps memory flat on long runs).
+        audit_bound: stop when the energy audit is off by more than this fraction.
+
+    Raises:
+        SimulationError: when a guard trips (non-finite state, rotor past
+            MAX_ROTOR_RAD_S, a MuJoCo warning, or the audit bound); its ``partial``
+            is the result up to then.
     """
     params = params or Params.nominal()
     _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep)
@@ -154,7 +168,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     d.qpos[addr["weight"][0]] = phi0
     drive = _Drive(excitation, stepper, timestep)
 
-    vchunks, trchunks = [np.zeros(1)], []
+    sink = sink if sink is not None else MemorySink()
+    sink.add(np.zeros(1), np.zeros((0, TR_SIZE)))  # voltage sample 0: rotor at rest
     jlog = np.zeros((1024, L.J_SIZE))
     vbuf = np.zeros(int((chunk_steps + 2) * timestep / v_dt) + 8)
     trbuf = np.zeros((chunk_steps // tr_every + 2, TR_SIZE))
@@ -162,6 +177,15 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     views = (d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint, m.dof_frictionloss, d.sensordata)
     step = mj_step_c()
     n_prev = 0
+
+    def result(n_done: int) -> Result:
+        v, tr = sink.arrays()
+        return Result(params=params, excitation=excitation, load_ohm=load_ohm, duration_s=n_done * timestep,
+                      timestep=timestep, voltage_rate_hz=voltage_rate_hz, v_load=v,
+                      jumps=jlog[: int(S[L.S_NJ])].copy(), trace=tr, trace_rate_hz=1.0 / (tr_every * timestep),
+                      audit=energy_audit(S, P, float(d.qvel[addr["weight"][1]])),
+                      wall_s=time.perf_counter() - t_wall, peak_memory_MiB=peak_memory_mib())
+
     for k0 in range(0, n_steps, chunk_steps):
         n = min(chunk_steps, n_steps - k0)
         table[0] = table[n_prev] if k0 else 0.0
@@ -171,23 +195,95 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
                   vbuf, jlog, trbuf)
         n_prev = n
         n_v = int(S[L.S_NEXTV]) - int(S[L.S_VBASE])
-        if n_v > vbuf.size:
-            raise RuntimeError(f"voltage buffer overflow ({n_v} > {vbuf.size} samples in a chunk)")
-        vchunks.append(vbuf[:n_v].copy())
+        sink.add(vbuf[:n_v], trbuf[: ints[I_NTR]])
         S[L.S_VBASE] += n_v
-        trchunks.append(trbuf[: ints[I_NTR]].copy())
         if int(S[L.S_NJ]) > jlog.shape[0] // 2:
             jlog = np.concatenate([jlog, np.zeros_like(jlog)])
-        _check_finite(S, d, excitation)
+        problem = _guard(S, d, timestep, energy_audit(S, P, float(d.qvel[addr["weight"][1]])), audit_bound)
+        if problem:
+            raise SimulationError(problem, result(int(ints[I_K])))
         if progress is not None:
             progress(min(1.0, (k0 + n) / n_steps))
-    wall = time.perf_counter() - t_wall
-    jumps = jlog[: int(S[L.S_NJ])].copy()
-    return Result(params=params, excitation=excitation, load_ohm=load_ohm,
-                  duration_s=n_steps * timestep, timestep=timestep,
-                  voltage_rate_hz=voltage_rate_hz, v_load=np.concatenate(vchunks),
-                  jumps=jumps, trace=np.concatenate(trchunks), trace_rate_hz=1.0 / (tr_every * timestep),
-                  audit=energy_audit(S, P, float(d.qvel[addr["weight"][1]])), wall_s=wall)
+    return result(n_steps)
+
+
+class SimulationError(RuntimeError):
+    """A run stopped by a guard; ``partial`` holds everything computed until then."""
+
+    def __init__(self, message: str, partial: Result):
+        super().__init__(message)
+        self.partial = partial
+
+
+class MemorySink:
+    """Keeps the voltage and the trace in memory (the default)."""
+
+    def __init__(self) -> None:
+        self._v: list[np.ndarray] = []
+        self._tr: list[np.ndarray] = []
+
+    def add(self, v: np.ndarray, trace_rows: np.ndarray) -> None:
+        """Take a chunk of voltage samples [V] and trace rows (copied)."""
+        self._v.append(v.copy())
+        self._tr.append(trace_rows.copy())
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(voltage, trace) so far."""
+        return np.concatenate(self._v), np.concatenate(self._tr).reshape(-1, TR_SIZE)
+
+
+class DiskSink:
+    """Streams the voltage and the trace to raw float64 files in ``directory`` (for
+    long runs: memory stays flat); ``arrays()`` returns read-only memory maps."""
+
+    def __init__(self, directory: str | Path) -> None:
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self._files = {name: open(self.directory / f"{name}.f64", "wb") for name in ("voltage", "trace")}
+        self._n = {"voltage": 0, "trace": 0}
+
+    def add(self, v: np.ndarray, trace_rows: np.ndarray) -> None:
+        """Append a chunk of voltage samples [V] and trace rows."""
+        for name, arr in (("voltage", v), ("trace", trace_rows)):
+            self._files[name].write(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+            self._files[name].flush()
+            self._n[name] += arr.shape[0]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(voltage, trace) so far, memory-mapped."""
+        def mm(name, shape):
+            if shape[0] == 0:
+                return np.zeros(shape)
+            return np.memmap(self.directory / f"{name}.f64", dtype=np.float64, mode="r", shape=shape)
+        return mm("voltage", (self._n["voltage"],)), mm("trace", (self._n["trace"], TR_SIZE))
+
+
+def peak_memory_mib() -> float:
+    """Peak resident memory of this process so far [MiB]."""
+    import resource
+
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return kb / 1024.0 if sys.platform != "darwin" else kb / 2**20
+
+
+def _guard(S: np.ndarray, d: mujoco.MjData, timestep: float, audit: dict[str, float], audit_bound: float) -> str:
+    """Why the run must stop (empty when it may go on)."""
+    t = S[L.S_FAIL_T] if S[L.S_FAIL] else S[L.S_T]
+    state = (f"weight phi={S[L.S_PHI]:.4g} rad, phid={S[L.S_PHID]:.4g} rad/s; spring beta={S[L.S_BETA]:.4g} rad; "
+             f"rotor alpha={S[L.S_ALPHA]:.4g} rad, alphad={S[L.S_ALPHAD]:.4g} rad/s")
+    hint = f"likely cause: the timestep ({timestep:g} s) is too large for these parameters"
+    if S[L.S_FAIL] == L.FAIL_NONFINITE or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        return f"simulation went non-finite at t={t:.6f} s ({state}); {hint}"
+    if S[L.S_FAIL] == L.FAIL_OVERSPEED:
+        return (f"rotor speed {abs(S[L.S_ALPHAD]):.4g} rad/s passed the physical limit {L.MAX_ROTOR_RAD_S:g} "
+                f"rad/s at t={t:.6f} s ({state}); {hint}, or a parameter is far from the MGS")
+    warned = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number > 0]
+    if warned:
+        return f"MuJoCo warned {', '.join(warned)} by t={t:.6f} s ({state}); {hint}"
+    if audit["work_in_J"] > 1e-6 and audit["closure_rel"] > audit_bound:
+        return (f"energy audit off by {100 * audit['closure_rel']:.2f} % of the work in (bound "
+                f"{100 * audit_bound:g} %) by t={t:.6f} s ({state}); {hint}")
+    return ""
 
 
 def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
@@ -271,10 +367,3 @@ def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep) -
         raise ParamsError(f"rotor_substep ({rotor_substep}) must not exceed timestep ({timestep})")
     if isinstance(excitation, ImuExcitation) and duration_s > excitation.duration_s + 1e-9:
         raise ParamsError(f"duration_s={duration_s} exceeds the IMU table's {excitation.duration_s:.3f} s")
-
-
-def _check_finite(S: np.ndarray, d: mujoco.MjData, excitation: Excitation) -> None:
-    if not (np.all(np.isfinite(S)) and np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-        raise FloatingPointError(
-            f"simulation went non-finite by t={S[L.S_T]:.4f} s (rotor alpha={S[L.S_ALPHA]:.4g}, "
-            f"rate={S[L.S_ALPHAD]:.4g}); the timestep is likely too large for these parameters")

@@ -52,7 +52,12 @@ S_NEXTV = 23             # index of the next voltage sample (at S_NEXTV * P_VDT)
 S_VBASE = 24             # voltage sample index at the start of the caller's buffer
 S_PHID = 25              # weight rate at the last step [rad/s]
 S_I = 26                 # coil current [A] (a state only with coil inductance)
-S_SIZE = 27
+S_FAIL, S_FAIL_T = 27, 28  # guard tripped (FAIL_*) and when [s]
+S_SIZE = 29
+
+# guard codes
+FAIL_NONFINITE, FAIL_OVERSPEED = 1.0, 2.0
+MAX_ROTOR_RAD_S = 6000.0     # ~57,000 rpm: 6x the nominal peak; beyond it the run is unphysical
 
 # jump log columns
 J_T0, J_T1, J_E, J_PEAK, J_WIND, J_EXT = range(6)

@@ -12,7 +12,9 @@ of dt; :func:`mechanism_step` then
    ~40 kHz while the weight needs ~2 kHz), integrating load, coil and rotor losses
    and the spring's input work alongside;
 4. runs the jump detector each sub-step and samples the load voltage on a fixed
-   grid (linear between sub-steps).
+   grid (linear between sub-steps);
+5. trips a guard (S[S_FAIL]) when the state goes non-finite or the rotor passes
+   MAX_ROTOR_RAD_S, so the caller can stop with the time and the state.
 
 Outside a jump, with the rotor below QUIET_ROTOR_RAD_S, it takes one RK4 step per
 rigid step: the rotor then only creeps in its detent well (the well's ~266 Hz is
@@ -29,6 +31,9 @@ from numba import njit
 from mgs_mj.mechanism.generator import load_voltage, rotor_rk4
 from mgs_mj.mechanism.jumps import update_jump
 from mgs_mj.mechanism.layout import (
+    FAIL_NONFINITE,
+    FAIL_OVERSPEED,
+    MAX_ROTOR_RAD_S,
     P_BM,
     P_DB,
     P_ETA1,
@@ -51,6 +56,8 @@ from mgs_mj.mechanism.layout import (
     S_ERV,
     S_EWC,
     S_EWV,
+    S_FAIL,
+    S_FAIL_T,
     S_I,
     S_INJ,
     S_NEXTV,
@@ -118,6 +125,10 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
         v0 = v1
     S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I] = alpha, alphad, beta + dbeta, cur
     S[S_T] = S[S_T] + dt
+    if not (math.isfinite(alpha) and math.isfinite(alphad) and math.isfinite(phi) and math.isfinite(phid)):
+        S[S_FAIL], S[S_FAIL_T] = FAIL_NONFINITE, S[S_T]
+    elif abs(alphad) > MAX_ROTOR_RAD_S:
+        S[S_FAIL], S[S_FAIL_T] = FAIL_OVERSPEED, S[S_T]
 
 
 @njit(cache=True)
