@@ -126,22 +126,52 @@ def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], ac
 
 @njit(cache=True)
 def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qvel, qfrc_applied,
-              qfrc_constraint, frictionloss, sensordata, S, P, vlog, jlog, trace):
+              qfrc_constraint, frictionloss, sensordata, S, P, vlog, jlog, trace, dflags):
     """n rigid steps with the hook between them; table[1:n+1] are their drive rows and
     table[0] the previous step's (posted first when ``post_first``); the last step is
     posted when ``post_last``. ``step(mp, dp)`` is MuJoCo's C mj_step. Stops early when
-    a guard trips (S[S_FAIL])."""
+    a guard trips (S[S_FAIL]).
+
+    ``dflags`` views mjModel.opt.disableflags: sensors (MuJoCo's most expensive stage
+    here) are computed only in the steps whose end is traced.
+    """
     args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, sensordata, S, P, vlog,
             jlog, trace)
+    base = dflags[0] & ~SENSOR_OFF
     hook(1, PRE | (POST if post_first else 0), *args)
-    for j in range(1, n):
+    for j in range(n):
+        if j > 0:
+            hook(j + 1, POST | PRE, *args)
+            if S[S_FAIL] != 0.0:
+                return
+        dflags[0] = base if (ints[I_K] + 1) % ints[I_TREVERY] == 0 else base | SENSOR_OFF
         step(mp, dp)
-        hook(j + 1, POST | PRE, *args)
-        if S[S_FAIL] != 0.0:
-            return
-    step(mp, dp)
+    dflags[0] = base
     if post_last:
         hook(n + 1, POST, *args)
+
+
+SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
+def disableflags_view(m: mujoco.MjModel) -> np.ndarray:
+    """A writable one-element int32 view of ``m.opt.disableflags``.
+
+    The bindings expose the flag as a Python int only; compiled code needs its
+    address, which is found by writing two probe values and looking for the one slot
+    of the struct's first 4 KiB that follows both.
+    """
+    raw = np.frombuffer((ctypes.c_int32 * 1024).from_address(m._address), dtype=np.int32)
+    old, hits = m.opt.disableflags, None
+    for probe in (0x2A5A5A5A, 0x13572468):
+        m.opt.disableflags = probe
+        found = set(np.flatnonzero(raw == probe).tolist())
+        hits = found if hits is None else hits & found
+    m.opt.disableflags = old
+    if len(hits) != 1:
+        raise RuntimeError("cannot locate mjModel.opt.disableflags")
+    i = hits.pop()
+    return raw[i:i + 1]
 
 
 @functools.cache

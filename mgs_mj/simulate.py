@@ -26,7 +26,19 @@ from mgs_mj.mechanism import layout as L
 from mgs_mj.mechanism.generator import rotor_energy
 from mgs_mj.mechanism.spring import spring_energy
 from mgs_mj.params import Params, ParamsError
-from mgs_mj.plugin import I_K, I_NTR, T_FX, T_FY, T_SIZE, T_WDZ, TR_SIZE, coupling_arrays, mj_step_c, run_steps
+from mgs_mj.plugin import (
+    I_K,
+    I_NTR,
+    T_FX,
+    T_FY,
+    T_SIZE,
+    T_WDZ,
+    TR_SIZE,
+    coupling_arrays,
+    disableflags_view,
+    mj_step_c,
+    run_steps,
+)
 from mgs_mj.stepper import Stepper
 
 DEFAULT_TIMESTEP = 5e-4
@@ -176,6 +188,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     table = np.zeros((chunk_steps + 2, T_SIZE))
     views = (d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint, m.dof_frictionloss, d.sensordata)
     step = mj_step_c()
+    dflags = disableflags_view(m)
     n_prev = 0
 
     def result(n_done: int) -> Result:
@@ -192,7 +205,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         table[1:n + 1] = drive.table(k0, n)
         ints[I_NTR] = 0
         run_steps(step, m._address, d._address, n, k0 > 0, k0 + n == n_steps, table, ints, cf, *views, S, P,
-                  vbuf, jlog, trbuf)
+                  vbuf, jlog, trbuf, dflags)
         n_prev = n
         n_v = int(S[L.S_NEXTV]) - int(S[L.S_VBASE])
         sink.add(vbuf[:n_v], trbuf[: ints[I_NTR]])

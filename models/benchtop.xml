@@ -16,7 +16,9 @@
   <compiler angle="radian" autolimits="true"/>
   <!-- dt 5e-4 s for the rigid bodies; the generator rotor is sub-stepped inside the
        hook (mgs_mj/plugin.py). noslip removes frictionloss creep at watch scale. -->
-  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81" noslip_iterations="10"/>
+  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81" noslip_iterations="10">
+    <flag contact="disable"/>  <!-- no contacts in this rig; skipping collision saves ~1 us/step -->
+  </option>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <map znear="0.001"/>

@@ -11,7 +11,9 @@
 <mujoco model="mgs_wrist">
   <include file="common/materials.xml"/>
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 0" noslip_iterations="10"/>
+  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 0" noslip_iterations="10">
+    <flag contact="disable"/>  <!-- no contacts in this rig; skipping collision saves ~1 us/step -->
+  </option>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <map znear="0.0005"/>

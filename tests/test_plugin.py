@@ -10,7 +10,8 @@ from mgs_mj.simulate import run
 
 def _check_inertial_load(exc, p, duration):
     """With no losses and the spring never engaged, J phidd = A(t, phi) (eq. (5))."""
-    r = run(exc, p, duration_s=duration, trace_rate_hz=1 / r_dt(), timestep=r_dt())
+    # lossless: the audit's work in nets to ~0, so its relative bound means nothing here
+    r = run(exc, p, duration_s=duration, trace_rate_hz=1 / r_dt(), timestep=r_dt(), audit_bound=float("inf"))
     tr = r.trace
     t, phi, phid = tr[:, pl.TR_T], tr[:, pl.TR_PHI], tr[:, pl.TR_PHID]
     # semi-implicit Euler: phid[k+1] = phid[k] + dt * phidd(t_k, phi_k)
