@@ -96,14 +96,16 @@ def simulated_imu(result: Result) -> ImuTable:
     """The housing IMU MuJoCo logged during a run, as an imu.csv table from t = 0.
 
     A trace row's sensor columns are those of the step that ended at the row's time
-    (MuJoCo computes sensors before integrating), so they belong at t - dt; the
-    sample at t = 0 is extrapolated linearly from the next two.
+    (MuJoCo computes sensors before integrating), so they belong at t - dt; they are
+    put back on the trace's uniform grid from t = 0 by linear interpolation (the first
+    sample extrapolated).
     """
     tr = result.trace[1:]
     t = tr[:, plugin.TR_T] - result.timestep
     cols = np.r_[plugin.TR_ACC:plugin.TR_ACC + 3, plugin.TR_GYRO:plugin.TR_GYRO + 3]
     data = tr[:, cols]
-    if t[0] > 0:
-        first = data[0] - (data[1] - data[0]) * t[0] / (t[1] - t[0])
-        t, data = np.r_[0.0, t], np.vstack([first, data])
-    return ImuTable(t, data[:, :3], data[:, 3:])
+    first = data[0] - (data[1] - data[0]) * t[0] / (t[1] - t[0])
+    t, data = np.r_[0.0, t], np.vstack([first, data])
+    grid = np.arange(int(t[-1] * result.trace_rate_hz + 1e-9) + 1) / result.trace_rate_hz
+    out = np.stack([np.interp(grid, t, data[:, i]) for i in range(6)], axis=1)
+    return ImuTable(grid, out[:, :3], out[:, 3:])

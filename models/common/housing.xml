@@ -38,7 +38,9 @@
       <joint name="barrel_hinge" class="display_joint"/>
       <inertial pos="0 0 0" mass="1e-5" diaginertia="1e-12 1e-12 1e-12"/>
       <geom name="barrel_drum" class="visual" type="cylinder" size="0.004 0.0008" material="spring"/>
+      <!-- angle marks on both faces: the bench close-up sees -z, the wrist close-up +z -->
       <geom name="barrel_mark" class="visual" type="box" pos="0.0025 0 0.0009" size="0.0015 0.0004 0.0001" material="magnet_mark"/>
+      <geom name="barrel_mark_back" class="visual" type="box" pos="0.0025 0 -0.0009" size="0.0015 0.0004 0.0001" material="magnet_mark"/>
     </body>
 
     <!-- Generating rotor (Table I): 14-pole magnet, I_gt = 5.5e-11 kg m^2, p = 7.
@@ -48,6 +50,7 @@
       <inertial pos="0 0 0" mass="1e-4" diaginertia="2.75e-11 2.75e-11 5.5e-11"/>
       <geom name="rotor_magnet" class="visual" type="cylinder" size="0.0015 0.001" material="magnet"/>
       <geom name="rotor_mark" class="visual" type="box" pos="0.0009 0 0.0011" size="0.0007 0.0002 0.0001" material="magnet_mark"/>
+      <geom name="rotor_mark_back" class="visual" type="box" pos="0.0009 0 -0.0011" size="0.0007 0.0002 0.0001" material="magnet_mark"/>
     </body>
   </body>
 </mujoco>
