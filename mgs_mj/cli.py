@@ -41,6 +41,8 @@ def _add_model_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timestep", type=_positive("--timestep"), default=5e-4, help="rigid-body step [s] (5e-4)")
     p.add_argument("--out", type=Path, help="output run directory")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--report", action="store_true", help="write report.html into the run directory")
+    p.add_argument("--video", type=Path, metavar="FILE", help="also render the run to FILE (.mp4 or .gif)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -62,14 +64,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--duration", type=_positive("--duration"), default=40.0, help="simulated time [s] (40)")
     b.add_argument("--microsteps", type=int, default=None,
                    help="model the stepper with this many microsteps per full step (default: exact sinusoid)")
-    b.add_argument("--report", action="store_true", help="write report.html into the run directory")
     _add_model_args(b)
 
     i = sub.add_parser("imu", help="IMU-driven (human motion) run")
     i.add_argument("source", type=Path, help="imu.csv or an mgs-recording/1 directory")
     i.add_argument("--duration", type=_positive("--duration"), default=None,
                    help="simulated time [s] (default: the whole table)")
-    i.add_argument("--report", action="store_true", help="write report.html into the run directory")
     _add_model_args(i)
 
     s = sub.add_parser("bench-speed", help="speed benchmark: realtime factor and speed-up over the reference")
@@ -176,7 +176,12 @@ def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what
     write_run(result, out, {"status": "complete"})
     print(format_summary(result, what))
     print(f"  wrote           {out}/ (mgs-recording/1 + summary.json)")
-    if getattr(args, "report", False):
+    if args.video is not None:
+        from mgs_mj.render import render_run_video
+
+        info = render_run_video(out, args.video)
+        print(f"  video           {info.path} ({info.n_frames} frames)")
+    if args.report:
         from mgs_mj.report import write_report
 
         page = write_report(out)
