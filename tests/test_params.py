@@ -65,3 +65,33 @@ def test_scaled_radius_keeps_thickness():
 def test_round_trip_as_dict():
     p = Params.nominal().replace(T_D_Nm=1.2e-5)
     assert Params.nominal().replace(**p.as_dict()) == p
+
+
+FUZZ_EXAMPLES = int(__import__("os").environ.get("MGS_FUZZ_EXAMPLES", "400"))
+
+
+def test_fuzzed_parameter_files_load_or_fail_cleanly(tmp_path_factory):
+    """Any bytes in a parameter file: a Params or a ParamsError naming the file, nothing else."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    names = [f.name for f in __import__("dataclasses").fields(Params)]
+    values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**20, 10**20),
+                       st.text(max_size=5), st.booleans(), st.none(), st.lists(st.floats(), max_size=2))
+    objects = st.dictionaries(st.one_of(st.sampled_from(names), st.text(max_size=8)), values, max_size=4)
+    docs = st.one_of(objects.map(json.dumps), st.binary(max_size=40).map(lambda b: b.decode("latin-1")),
+                     objects.map(lambda o: json.dumps(o)[: max(1, len(json.dumps(o)) // 2)]))
+    path = tmp_path_factory.mktemp("fuzz") / "p.json"
+
+    @settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
+    @given(docs)
+    def check(text):
+        path.write_text(text, encoding="utf-8", errors="surrogatepass")
+        try:
+            p = Params.from_file(path)
+        except ParamsError as exc:
+            assert "p.json" in str(exc) and "\n" not in str(exc)
+        else:
+            p.validate()
+
+    check()
