@@ -227,6 +227,9 @@ class SimulationError(RuntimeError):
         super().__init__(message)
         self.partial = partial
 
+    def __reduce__(self):  # picklable across process pools, partial result included
+        return (SimulationError, (str(self), self.partial))
+
 
 class MemorySink:
     """Keeps the voltage and the trace in memory (the default)."""
