@@ -16,7 +16,8 @@ def _numba_cache_dir() -> str:
     """
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for path in sorted([*here.glob("mechanism/*.py"), here / "plugin.py", here / "stepper.py"]):
+    for path in sorted([*here.glob("mechanism/*.py"), here / "plugin.py", here / "stepper.py",
+                        here / "env.py", here / "stepper_motor.py"]):
         digest.update(path.read_bytes())
     root = os.environ.get("MGS_MJ_CACHE", str(Path.home() / ".cache" / "mgs-mj"))
     return str(Path(root) / f"numba-{digest.hexdigest()[:16]}")

@@ -48,10 +48,16 @@ class BenchExcitation:
         return a * s, a * w * c, -a * w * w * s
 
     def inertial(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
-        """(f_x, f_y, w_z, wd_z) at t: f_x = R thdd + g sin th, f_y = R thd^2 + g cos th."""
-        th, thd, thdd = self.arm(t)
-        r, g = self.arm_length_m, self.g_m_s2
-        return r * thdd + g * np.sin(th), r * thd**2 + g * np.cos(th), thd, thdd
+        """(f_x, f_y, w_z, wd_z) at t (see :func:`swing_arm_inertial`)."""
+        return swing_arm_inertial(*self.arm(t), self.arm_length_m, self.g_m_s2)
+
+
+def swing_arm_inertial(th, thd, thdd, arm_length_m: float, g_m_s2: float) -> tuple[np.ndarray, ...]:
+    """(f_x, f_y, w_z, wd_z) at the weight's axis of a housing at ``arm_length_m`` on an
+    arm at angle th [rad], rate thd [rad/s] and acceleration thdd [rad/s^2] from the
+    downward vertical (model-notes.md): f_x = R thdd + g sin th, f_y = R thd^2 + g cos th,
+    w_z = thd, wd_z = thdd."""
+    return arm_length_m * thdd + g_m_s2 * np.sin(th), arm_length_m * thd**2 + g_m_s2 * np.cos(th), thd, thdd
 
 
 @dataclasses.dataclass(frozen=True)

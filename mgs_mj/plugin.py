@@ -143,6 +143,7 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
         if j > 0:
             hook(j + 1, POST | PRE, *args)
             if S[S_FAIL] != 0.0:
+                dflags[0] = base
                 return
         dflags[0] = base if (ints[I_K] + 1) % ints[I_TREVERY] == 0 else base | SENSOR_OFF
         step(mp, dp)

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from mgs_mj import model as mdl
-from mgs_mj.excitation import BenchExcitation, Excitation, ImuExcitation, rest_angle
+from mgs_mj.excitation import BenchExcitation, Excitation, ImuExcitation, rest_angle, swing_arm_inertial
 from mgs_mj.mechanism import layout as L
 from mgs_mj.mechanism.generator import rotor_energy
 from mgs_mj.mechanism.spring import spring_energy
@@ -168,7 +168,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     m = mdl.load_model("benchtop" if bench else "wrist", params, timestep)
     d = mujoco.MjData(m)
     drive_names = (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS
-    addr, ff_mass = _addresses(m, d, drive_names)
+    addr, ff_mass = joint_addresses(m, d, drive_names)
     n_steps = int(round(duration_s / timestep))
     tr_every = max(1, int(round(1.0 / (trace_rate_hz * timestep))))
     ints, cf = coupling_arrays(addr, drive_names, int(m.sensor(mdl.ACC_SENSOR).adr[0]),
@@ -212,7 +212,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         S[L.S_VBASE] += n_v
         if int(S[L.S_NJ]) > jlog.shape[0] // 2:
             jlog = np.concatenate([jlog, np.zeros_like(jlog)])
-        problem = _guard(S, d, timestep, energy_audit(S, P, float(d.qvel[addr["weight"][1]])), audit_bound)
+        problem = guard_message(S, d, timestep, energy_audit(S, P, float(d.qvel[addr["weight"][1]])), audit_bound)
         if problem:
             raise SimulationError(problem, result(int(ints[I_K])))
         if progress is not None:
@@ -282,7 +282,7 @@ def peak_memory_mib() -> float:
     return kb / 1024.0 if sys.platform != "darwin" else kb / 2**20
 
 
-def _guard(S: np.ndarray, d: mujoco.MjData, timestep: float, audit: dict[str, float], audit_bound: float) -> str:
+def guard_message(S: np.ndarray, d: mujoco.MjData, timestep: float, audit: dict[str, float], audit_bound: float) -> str:
     """Why the run must stop (empty when it may go on)."""
     t = S[L.S_FAIL_T] if S[L.S_FAIL] else S[L.S_T]
     state = (f"weight phi={S[L.S_PHI]:.4g} rad, phid={S[L.S_PHID]:.4g} rad/s; spring beta={S[L.S_BETA]:.4g} rad; "
@@ -343,11 +343,9 @@ class _Drive:
         exc, dt = self.exc, self.dt
         if isinstance(exc, BenchExcitation):
             arm = self.stepper.follow(k0 * dt, dt, n, exc.arm, self.state)
-            th, thd, thdd = arm[:, 0], arm[:, 1], arm[:, 2]
-            out[:, 0], out[:, 1], out[:, 2] = th, thd, thdd
-            out[:, T_FX] = exc.arm_length_m * thdd + exc.g_m_s2 * np.sin(th)
-            out[:, T_FY] = exc.arm_length_m * thd**2 + exc.g_m_s2 * np.cos(th)
-            out[:, T_WDZ] = thdd
+            out[:, :3] = arm
+            fx, fy, _, wdz = swing_arm_inertial(arm[:, 0], arm[:, 1], arm[:, 2], exc.arm_length_m, exc.g_m_s2)
+            out[:, T_FX], out[:, T_FY], out[:, T_WDZ] = fx, fy, wdz
             return out
         t = (k0 + np.arange(n)) * dt
         fx, fy, wz, wdz = exc.inertial(t)
@@ -360,7 +358,7 @@ class _Drive:
         return out
 
 
-def _addresses(m: mujoco.MjModel, d: mujoco.MjData, drive_names: tuple[str, ...]):
+def joint_addresses(m: mujoco.MjModel, d: mujoco.MjData, drive_names: tuple[str, ...]):
     """(qpos, dof) addresses of the hook's joints and the drive joints' inertia."""
     def qv(name):
         j = m.joint(name)
