@@ -33,11 +33,12 @@ def test_bench_writes_a_recording_the_reader_loads(tmp_path, capsys):
 
 
 def test_imu_command_runs_a_recording_directory(tmp_path, capsys):
+    import numpy as np
+
     from mgs_mj.excitation import BenchExcitation
+    from mgs_mj.recording import Recording, write_recording
     from mgs_mj.runs import simulated_imu
     from mgs_mj.simulate import run
-    from mgs_mj.recording import Recording, write_recording
-    import numpy as np
 
     r = run(BenchExcitation(1.25, 25.0), duration_s=3.0)
     imu = simulated_imu(r)

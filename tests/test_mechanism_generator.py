@@ -87,7 +87,8 @@ ROTOR_XML = """
     </body>
   </worldbody>
   <actuator>
-    <dcmotor name="gen" joint="rotor" input="none" resistance="{R}" motorconst="{K} {K}" cogging="{T_D} 14 3.141592653589793"/>
+    <dcmotor name="gen" joint="rotor" input="none" resistance="{R}" motorconst="{K} {K}"
+             cogging="{T_D} 14 3.141592653589793"/>
   </actuator>
 </mujoco>
 """
