@@ -18,22 +18,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mgs_mj import human  # noqa: E402
-from mgs_mj.sweep import Imu, experiment_parser, experiment_sweep, grid  # noqa: E402
+from mgs_mj.sweep import treadmill_study  # noqa: E402
 
 DEADBANDS = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
 
 
 def main() -> int:
-    ap = experiment_parser("deadband_study", __doc__.splitlines()[0])
-    ap.add_argument("--subjects", type=int, default=5, help="synthetic wrist subjects per task (5)")
-    ap.add_argument("--duration", type=float, default=60.0, help="run length [s] (60)")
-    ap.add_argument("--load", type=float, default=550.0, help="load resistance [ohm] (550)")
-    args = ap.parse_args()
-    tasks = {task: [Imu(label, t) for label, t in human.task_tables(task, "wrist", args.subjects, args.duration)]
-             for task in human.TREADMILL_MPH}
-    specs = {task: grid(src, (args.load,), ("hybrid",), {"deadband_deg": DEADBANDS}) for task, src in tasks.items()}
-    res = experiment_sweep([s for v in specs.values() for s in v], args)
-    by_key = {r["key"]: r for r in res.rows}
+    args, specs, by_key = treadmill_study("deadband_study", __doc__.splitlines()[0], "deadband_deg", DEADBANDS)
     fig, ax = plt.subplots(figsize=(7, 4.8))
     print(f"{'task':<10} {'deadband [deg]':>14} {'mean P [uW]':>12} {'min':>8} {'max':>8} {'mean bound [uW]':>16} "
           f"{'max closure':>12}")

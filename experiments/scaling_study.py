@@ -22,8 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.optimize import curve_fit  # noqa: E402
 
-from mgs_mj import human  # noqa: E402
-from mgs_mj.sweep import Imu, experiment_parser, experiment_sweep, grid  # noqa: E402
+from mgs_mj.sweep import treadmill_study  # noqa: E402
 
 SCALES = (0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.5)
 
@@ -42,16 +41,7 @@ def power_law(s: np.ndarray, p: np.ndarray) -> tuple[float, float] | None:
 
 
 def main() -> int:
-    ap = experiment_parser("scaling_study", __doc__.splitlines()[0])
-    ap.add_argument("--subjects", type=int, default=5, help="synthetic wrist subjects per task (5)")
-    ap.add_argument("--duration", type=float, default=60.0, help="run length [s] (60)")
-    ap.add_argument("--load", type=float, default=550.0, help="load resistance [ohm] (550)")
-    args = ap.parse_args()
-    tasks = {task: [Imu(label, t) for label, t in human.task_tables(task, "wrist", args.subjects, args.duration)]
-             for task in human.TREADMILL_MPH}
-    specs = {task: grid(src, (args.load,), ("hybrid",), {"radius_scale": SCALES}) for task, src in tasks.items()}
-    res = experiment_sweep([s for v in specs.values() for s in v], args)
-    by_key = {r["key"]: r for r in res.rows}
+    args, specs, by_key = treadmill_study("scaling_study", __doc__.splitlines()[0], "radius_scale", SCALES)
     s_arr = np.array(SCALES)
     fig, ax = plt.subplots(figsize=(7, 4.8))
     fine = np.linspace(min(SCALES), max(SCALES), 100)

@@ -672,3 +672,23 @@ def experiment_sweep(specs: Sequence[RunSpec], args: argparse.Namespace,
     print(f"sweep: {len(res.rows)} runs ({res.n_run} run now, {res.n_skipped} already in the table) "
           f"in {res.wall_s:.1f} s -> {res.path}")
     return res
+
+
+def treadmill_study(name: str, description: str, param: str, values: Sequence[float]):
+    """The shared body of the treadmill design studies (Figs. 14, 15): synthetic wrist
+    subjects of the three treadmill tasks swept over ``param``.
+
+    Returns (args, {task: specs}, {key: row}) after running the sweep.
+    """
+    from mgs_mj import human
+
+    ap = experiment_parser(name, description)
+    ap.add_argument("--subjects", type=int, default=5, help="synthetic wrist subjects per task (5)")
+    ap.add_argument("--duration", type=float, default=60.0, help="run length [s] (60)")
+    ap.add_argument("--load", type=float, default=550.0, help="load resistance [ohm] (550)")
+    args = ap.parse_args()
+    tasks = {task: [Imu(label, t) for label, t in human.task_tables(task, "wrist", args.subjects, args.duration)]
+             for task in human.TREADMILL_MPH}
+    specs = {task: grid(src, (args.load,), ("hybrid",), {param: values}) for task, src in tasks.items()}
+    res = experiment_sweep([s for v in specs.values() for s in v], args)
+    return args, specs, {r["key"]: r for r in res.rows}
