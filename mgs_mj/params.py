@@ -210,11 +210,14 @@ def _coerce(key: str, value: Any, kind: type) -> Any:
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParamsError(f"{key} must be a number, got {value!r}")
+    try:
+        as_float = float(value)
+    except OverflowError:
+        raise ParamsError(f"{key} is out of range, got {value!r}") from None
+    if not math.isfinite(as_float):
+        raise ParamsError(f"{key} must be finite, got {as_float}")
     if kind is int:
-        if value != int(value):
+        if as_float != int(as_float):
             raise ParamsError(f"{key} must be an integer, got {value!r}")
-        return int(value)
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParamsError(f"{key} must be finite, got {value}")
-    return value
+        return int(as_float)
+    return as_float
