@@ -203,21 +203,26 @@ def _check_damping(damping: str) -> str:
     return damping
 
 
+def _show(value: Any, limit: int = 40) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _coerce(key: str, value: Any, kind: type) -> Any:
     if kind is str:
         if not isinstance(value, str):
-            raise ParamsError(f"{key} must be a string, got {value!r}")
+            raise ParamsError(f"{key} must be a string, got {_show(value)}")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParamsError(f"{key} must be a number, got {value!r}")
+        raise ParamsError(f"{key} must be a number, got {_show(value)}")
     try:
         as_float = float(value)
     except OverflowError:
-        raise ParamsError(f"{key} is out of range, got {value!r}") from None
+        raise ParamsError(f"{key} is out of range, got {_show(value)}") from None
     if not math.isfinite(as_float):
         raise ParamsError(f"{key} must be finite, got {as_float}")
     if kind is int:
         if as_float != int(as_float):
-            raise ParamsError(f"{key} must be an integer, got {value!r}")
+            raise ParamsError(f"{key} must be an integer, got {_show(value)}")
         return int(as_float)
     return as_float
