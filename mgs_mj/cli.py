@@ -136,9 +136,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     stepper = Stepper(microsteps=args.microsteps) if args.microsteps else None
     out = args.out or Path("runs") / (f"bench-{args.freq:g}Hz-{args.amp:g}deg-{args.load:g}ohm-"
                                       f"{params.damping}")
-    return _run_and_write(lambda: run(exc, params, args.load, args.duration, timestep=args.timestep,
-                                      stepper=stepper, progress=_progress(args, "bench")),
-                          out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg")
+    return _run_and_write(lambda **kw: run(exc, params, args.load, args.duration, timestep=args.timestep,
+                                           stepper=stepper, progress=_progress(args, "bench"), **kw),
+                          out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg", long=args.duration > LONG_RUN_S)
 
 
 def _cmd_imu(args: argparse.Namespace) -> int:
@@ -157,23 +157,38 @@ def _cmd_imu(args: argparse.Namespace) -> int:
     exc = table.to_excitation()
     duration = args.duration or exc.duration_s
     out = args.out or Path("runs") / f"imu-{src.stem or src.name}-{args.load:g}ohm-{params.damping}"
-    return _run_and_write(lambda: run(exc, params, args.load, duration, timestep=args.timestep,
-                                      progress=_progress(args, "imu")), out, args, f"imu {src}")
+    return _run_and_write(lambda **kw: run(exc, params, args.load, duration, timestep=args.timestep,
+                                           progress=_progress(args, "imu"), **kw), out, args, f"imu {src}",
+                          long=duration > LONG_RUN_S)
 
 
-def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str) -> int:
+LONG_RUN_S = 600.0
+"""Runs longer than this [s] stream voltage and trace to disk (flat memory) and trace at 100 Hz."""
+
+
+def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str, long: bool = False) -> int:
     """Run; write the run directory (the partial one, marked failed, if a guard trips)."""
-    from mgs_mj.runs import write_run
-    from mgs_mj.simulate import SimulationError
+    import shutil
+    import tempfile
 
+    from mgs_mj.runs import write_run
+    from mgs_mj.simulate import DiskSink, SimulationError
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.sink-")) if long else None
     try:
-        result = simulate()
-    except SimulationError as exc:
-        write_run(exc.partial, out, {"status": "failed", "error": str(exc)})
-        print(f"mgs-mj: error: {exc}", file=sys.stderr)
-        print(f"mgs-mj: the run up to t={exc.partial.duration_s:g} s is in {out}/", file=sys.stderr)
-        return 1
-    write_run(result, out, {"status": "complete"})
+        kw = {"sink": DiskSink(scratch), "trace_rate_hz": 100.0} if long else {}
+        try:
+            result = simulate(**kw)
+        except SimulationError as exc:
+            write_run(exc.partial, out, {"status": "failed", "error": str(exc)})
+            print(f"mgs-mj: error: {exc}", file=sys.stderr)
+            print(f"mgs-mj: the run up to t={exc.partial.duration_s:g} s is in {out}/", file=sys.stderr)
+            return 1
+        write_run(result, out, {"status": "complete"})
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
     print(format_summary(result, what))
     print(f"  wrote           {out}/ (mgs-recording/1 + summary.json)")
     if args.video is not None:

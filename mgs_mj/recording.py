@@ -50,7 +50,7 @@ import shutil
 import socket
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -1043,3 +1043,61 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
             raise RecordingError(e.path.replace(os.fspath(tmp), os.fspath(target)), e.where,
                                  f"refusing to write: {e.problem}") from None
     return target
+
+
+def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_load: np.ndarray, rate_hz: float,
+                             duration_s: float, extra: Callable[[Path], None] | None = None) -> Path:
+    """Write a recording too long to hold in memory, atomically.
+
+    ``head`` carries everything but the long voltage (meta, IMU table, arm trace) and a
+    short voltage prefix, with its own short ``duration_s``; it is written and read
+    back through :func:`write_recording` first, so everything it holds is validated,
+    and its meta.json then gets the full ``duration_s`` [s]. The full voltage ``v_load`` (an array
+    or a ``numpy.memmap``, sampled uniformly at ``rate_hz`` from t = 0) is then
+    streamed to voltage.csv block by block, its time column computed per block, so
+    memory stays flat however long the run. ``extra(tmp_dir)`` may add files (a
+    summary) before the directory is committed.
+    """
+    target = Path(path)
+    n = int(v_load.shape[0])
+    step = 1.0 / float(rate_hz)
+    if n < 2 or not math.isfinite(step) or step <= 0 or (n - 1) * step < duration_s * (1 - 1e-9) - step:
+        raise RecordingError(target / "voltage.csv", "", f"{n} samples at {rate_hz} Hz do not cover {duration_s} s")
+    t_fmt = _time_format(np.array([0.0, step, (n - 1) * step]))
+    with atomic_dir(target) as tmp:
+        write_recording(tmp / "head", head)
+        for name in ("meta.json", "imu.csv", "arm.csv"):
+            if (tmp / "head" / name).exists():
+                (tmp / "head" / name).rename(tmp / name)
+        shutil.rmtree(tmp / "head")
+        meta = json.loads((tmp / "meta.json").read_text(encoding="utf-8"))
+        meta["duration_s"] = float(duration_s)
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        with open(tmp / "voltage.csv", "w", encoding="utf-8", newline="") as f:
+            f.write(",".join(VOLTAGE_HEADER) + "\n")
+            row = f"{t_fmt},%.9g\n"
+            for start, v in _blocks(v_load, _WRITE_BLOCK):
+                if not np.all(np.isfinite(v)):
+                    bad = start + int(np.flatnonzero(~np.isfinite(v))[0])
+                    raise RecordingError(target / "voltage.csv", f"line {bad + 2}",
+                                         "refusing to write a non-finite voltage")
+                block = np.column_stack([(start + np.arange(v.size)) * step, v])
+                f.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
+        if extra is not None:
+            extra(tmp)
+    return target
+
+
+def _blocks(v: np.ndarray, size: int) -> Iterator[tuple[int, np.ndarray]]:
+    """(start, block) over ``v``; a memmap is read through its file, so its pages never
+    become resident memory of this process."""
+    n = int(v.shape[0])
+    if isinstance(v, np.memmap) and v.filename is not None:
+        with open(v.filename, "rb") as f:
+            f.seek(v.offset)
+            for start in range(0, n, size):
+                yield start, np.fromfile(f, dtype=v.dtype, count=min(size, n - start)).astype(np.float64)
+        return
+    for start in range(0, n, size):
+        yield start, np.asarray(v[start:start + size], dtype=np.float64)
+

@@ -7,6 +7,7 @@ the format); ``excitation_of`` rebuilds the excitation of any recording.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -37,12 +38,27 @@ def to_recording(result: Result, label: str = "") -> Recording:
 
 
 def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any] | None = None) -> Path:
-    """Write the run atomically: either the whole directory appears or none of it."""
-    from mgs_mj.recording import write_recording
+    """Write the run atomically: either the whole directory appears or none of it.
+
+    A result whose voltage is memory-mapped (a :class:`~mgs_mj.simulate.DiskSink`
+    run) is streamed to voltage.csv block by block, so long runs stay in flat memory.
+    """
+    from mgs_mj.recording import write_recording, write_recording_streamed
 
     out_dir = Path(out_dir)
     summary = result.summary()
     summary.update(extra_summary or {})
+
+    def extra(tmp: Path) -> None:
+        (tmp / "summary.json").write_text(json.dumps(_clean(summary), indent=2) + "\n")
+        np.savez_compressed(tmp / "trace.npz", trace=result.trace, columns=np.array(TRACE_COLUMNS),
+                            jumps=result.jumps, trace_rate_hz=result.trace_rate_hz)
+
+    if isinstance(result.v_load, np.memmap):
+        head = dataclasses.replace(result, v_load=np.asarray(result.v_load[:2]),
+                                   duration_s=1.0 / result.voltage_rate_hz)
+        return write_recording_streamed(out_dir, to_recording(head), result.v_load, result.voltage_rate_hz,
+                                        result.duration_s, extra)
     with atomic_dir(out_dir) as tmp:
         write_recording(tmp / "recording", to_recording(result))
         for name in ("meta.json", "voltage.csv", "imu.csv", "arm.csv"):
@@ -50,9 +66,7 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
             if src.exists():
                 src.rename(tmp / name)
         (tmp / "recording").rmdir()
-        (tmp / "summary.json").write_text(json.dumps(_clean(summary), indent=2) + "\n")
-        np.savez_compressed(tmp / "trace.npz", trace=result.trace, columns=np.array(TRACE_COLUMNS),
-                            jumps=result.jumps, trace_rate_hz=result.trace_rate_hz)
+        extra(tmp)
     return out_dir
 
 

@@ -72,3 +72,20 @@ def test_killed_run_never_leaves_a_partial_directory(tmp_path):
             except RecordingError:
                 pass
     assert outcomes["absent"] > 0 and outcomes["complete"] > 0, outcomes
+
+
+def test_disk_streamed_run_writes_the_same_recording(tmp_path):
+    """A DiskSink run (long-run mode) streams voltage.csv and reads back like an in-memory one."""
+    from mgs_mj.simulate import DiskSink
+
+    exc = BenchExcitation(1.25, 25.0)
+    streamed = run(exc, duration_s=3.0, sink=DiskSink(tmp_path / "sink"))
+    assert isinstance(streamed.v_load, np.memmap)
+    write_run(streamed, tmp_path / "a")
+    write_run(run(exc, duration_s=3.0), tmp_path / "b")
+    a, sa = load_run(tmp_path / "a")
+    b, sb = load_run(tmp_path / "b")
+    assert a.duration_s == b.duration_s == 3.0
+    np.testing.assert_array_equal(a.v_load_V, b.v_load_V)
+    np.testing.assert_array_equal(a.t_s, b.t_s)
+    assert sa["n_jumps"] == sb["n_jumps"]
