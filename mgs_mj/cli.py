@@ -15,7 +15,7 @@ from pathlib import Path
 
 EXIT_USAGE = 2
 
-SUBCOMMAND_MODULES = ("mgs_mj.sweep", "mgs_mj.render", "mgs_mj.report")
+SUBCOMMAND_MODULES = ("mgs_mj.sweep", "mgs_mj.render", "mgs_mj.report", "mgs_mj.diagnose.cli")
 """Modules that add sub-commands: each has ``add_cli(subparsers)``, which adds its
 parsers with ``set_defaults(func=handler)``; ``handler(args) -> int``. They keep
 heavy imports inside their handlers so ``mgs-mj --help`` stays fast."""

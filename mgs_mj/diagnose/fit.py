@@ -1,0 +1,552 @@
+"""Rank, fit and select candidate effects against a set of measured recordings.
+
+Everything works on the vector of capped normalised residuals of
+:func:`.compare.z_by_gain` (every recording's features against its simulation),
+profiled over the voltage-gain nuisance. The features respond to the parameters
+in small jumps (pulse counts, the weight's state at each release), so chi^2 is a
+rough, narrow-valleyed function of the parameters; the search is therefore coarse
+to fine and derivative-free, on a chi^2 whose floors are first widened
+(``soft``: every sigma multiplied) so that its basin is wide and smooth.
+
+* :class:`Evaluator` simulates models on every recording (cached, optionally on a
+  process pool).
+* :func:`screen` evaluates every catalogue effect on a coarse grid over its bounds
+  and ranks the effects by the best
+  widened-floor chi^2 their grid reaches: how well their signature can explain the
+  mismatch at all. A probe at a typical size gives each effect's measured signature.
+* :func:`fit_effect` refines the leading effects from their best grid point with
+  derivative-free local searches (bounded Brent for one
+  parameter, Nelder-Mead for two), the floors narrowed stage by stage to the true
+  ones; the standard errors come from the Gauss-Newton curvature at the optimum,
+  widened for the landscape's roughness.
+* :func:`cross_validate` scores each recording held out: the effect is refitted on
+  the others (a Gauss-Newton step from the optimum using only their residuals,
+  with a weak prior towards the baseline, so a recording that alone carries the
+  effect cannot confirm itself) and the held-out recording is simulated at the
+  refit and compared with the baseline: the held-out gain.
+* :func:`select` names the effect (BIC-like penalty, held-out gain and a detection
+  threshold tied to the noise floor) or says none.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.optimize import minimize, minimize_scalar
+
+from mgs_mj.diagnose.compare import (
+    ACCURATE,
+    GAIN_GRID,
+    Z_CAP,
+    Measured,
+    RecordSpec,
+    cap,
+    compared_keys,
+    sim_features,
+    simulate_record,
+    z_by_gain,
+)
+from mgs_mj.diagnose.effects import Effect, Model
+from mgs_mj.diagnose.features import Feature
+from mgs_mj.params import Params
+
+N_FIT = 3
+"""Effects refined after screening (the best by their grid)."""
+DETECT_MIN_DCHI2 = 25.0
+"""Least chi^2 drop an effect must bring (a 5-sigma improvement) to be detected."""
+HOLDOUT_MIN_GAIN = 9.0
+"""Least held-out chi^2 gain (summed over leave-one-recording-out folds) to be confirmed."""
+SOFT_SCREEN = 10.0
+"""Floors widened this much to rank the screening grid (a wide, smooth basin)."""
+SOFT_STAGES = (3.0, 1.0)
+"""Floor widening of the refinement stages, the true floors last."""
+STAGE_SIZE = (0.6, 0.18)
+"""Initial search size of each stage, in grid spacings."""
+LOCAL_BUDGET = 14
+"""Models evaluated at most by each refinement stage."""
+JAC_STEP_U = 0.05
+"""Forward-difference step of the Jacobian at the optimum, in the fit coordinate (5 % of a
+value above its scale): large enough to step over the features' quantisation."""
+PRIOR_WEIGHT = 1.0
+"""Weak prior towards the baseline in the held-out refits [chi^2 per unit of fit coordinate^2]."""
+
+
+# ------------------------------------------------------------------------ evaluation
+
+
+def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float, float]) -> dict[str, Feature] | None:
+    from mgs_mj.simulate import SimulationError
+
+    try:
+        return sim_features(spec, simulate_record(spec, model, steps)).table()
+    except (FloatingPointError, SimulationError):  # parameters the simulator refuses: the worst fit
+        return None
+
+
+def _model_key(model: Model, spec: RecordSpec, steps: tuple[float, float]) -> tuple:
+    p = tuple(sorted(model.params.as_dict().items()))
+    return (p, model.imu_offset_m if spec.kind == "imu" else None, steps)
+
+
+@dataclasses.dataclass
+class Evaluation:
+    """A model simulated on every recording.
+
+    Attributes:
+        values: the effect parameters that made it ({} for the baseline).
+        u: their fit coordinates.
+        model: the model.
+        tables: simulated feature tables, one per recording (None where the simulation failed).
+        z: per recording, residuals (len(GAIN_GRID), n_keys) at every gain, not capped.
+    """
+
+    values: dict[str, float]
+    u: tuple[float, ...]
+    model: Model
+    tables: list[dict[str, Feature] | None]
+    z: list[np.ndarray]
+
+    def capped(self, i: int, soft: float = 1.0) -> np.ndarray:
+        """Recording i's capped residuals at every gain, with the floors widened by ``soft``."""
+        return cap(self.z[i] / soft)
+
+    def chi2(self, soft: float = 1.0) -> np.ndarray:
+        """(n_recordings, len(GAIN_GRID)) chi^2 of each recording at each gain."""
+        return np.array([np.sum(self.capped(i, soft) ** 2, axis=1) for i in range(len(self.z))])
+
+    def total(self, rows: Sequence[int] | None = None, soft: float = 1.0) -> tuple[float, int]:
+        """(chi^2 minimised over the gain, the gain's index) summed over ``rows`` (all by default)."""
+        c = self.chi2(soft)
+        tot = (c if rows is None else c[list(rows)]).sum(axis=0)
+        i = int(np.argmin(tot))
+        return float(tot[i]), i
+
+    def vector(self, rows: Sequence[int], gi: int, soft: float = 1.0) -> np.ndarray:
+        """Capped residuals of ``rows`` at gain index ``gi``, concatenated."""
+        return np.concatenate([self.capped(i, soft)[gi] for i in rows]) if len(rows) else np.zeros(0)
+
+    def at(self, values: dict[str, float], u: Sequence[float]) -> Evaluation:
+        """The same simulation labelled with other effect coordinates (the baseline as a fit point)."""
+        return dataclasses.replace(self, values=dict(values), u=tuple(u))
+
+
+class Evaluator:
+    """Simulates models on the measured recordings, with a cache and an optional pool.
+
+    The baseline is simulated first; it fixes the features each recording is
+    compared on (:func:`.compare.compared_keys`).
+    """
+
+    def __init__(self, measured: Sequence[Measured], base: Params, workers: int = 1,
+                 steps: tuple[float, float] = ACCURATE):
+        self.measured = list(measured)
+        self.base = base
+        self.steps = steps
+        self.workers = max(1, int(workers))
+        self._cache: dict[tuple, dict[str, Feature] | None] = {}
+        self._pool = cf.ProcessPoolExecutor(self.workers) if self.workers > 1 else None
+        self.n_runs = 0
+        tables = self._tables([Model(base)], self.rows, steps)[0]
+        if any(t is None for t in tables):
+            raise ValueError("the baseline model cannot be simulated on these recordings (non-finite state)")
+        self.keys = [compared_keys(m.table, t) for m, t in zip(self.measured, tables, strict=True)]
+        self.base_eval = self.one(Model(base), {}, ())
+
+    def close(self) -> None:
+        """Shut the worker pool down."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def __enter__(self) -> Evaluator:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def rows(self) -> list[int]:
+        """Indices of all recordings."""
+        return list(range(len(self.measured)))
+
+    def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float, float]):
+        jobs = {}
+        for model in models:
+            for i in rows:
+                key = (i, _model_key(model, self.measured[i].spec, steps))
+                if key not in self._cache and key not in jobs:
+                    jobs[key] = (self.measured[i].spec, model)
+        if jobs:
+            self.n_runs += len(jobs)
+            if self._pool is None:
+                done = {k: _sim_table(s, mo, steps) for k, (s, mo) in jobs.items()}
+            else:
+                futs = {k: self._pool.submit(_sim_table, s, mo, steps) for k, (s, mo) in jobs.items()}
+                done = {k: f.result() for k, f in futs.items()}
+            self._cache.update(done)
+        return [[self._cache[(i, _model_key(m, self.measured[i].spec, steps))] for i in rows] for m in models]
+
+    def z_of(self, i: int, table: dict[str, Feature] | None) -> np.ndarray:
+        """Residuals of recording ``i`` against a simulated table, at every gain."""
+        if table is None:
+            return np.full((GAIN_GRID.size, len(self.keys[i])), 3.0 * Z_CAP)
+        return z_by_gain(self.measured[i].table, table, self.keys[i])
+
+    def evaluate(self, models: Sequence[tuple[Model, dict[str, float], tuple[float, ...]]]) -> list[Evaluation]:
+        """Evaluate (model, values, u) triples; runs not in the cache are simulated (in parallel)."""
+        all_tables = self._tables([m for m, _, _ in models], self.rows, self.steps)
+        return [Evaluation(dict(values), tuple(u), model, tables, [self.z_of(i, t) for i, t in enumerate(tables)])
+                for (model, values, u), tables in zip(models, all_tables, strict=True)]
+
+    def one(self, model: Model, values: dict[str, float], u: tuple[float, ...]) -> Evaluation:
+        """Evaluate one model."""
+        return self.evaluate([(model, values, u)])[0]
+
+    def held_out(self, model: Model, i: int) -> np.ndarray:
+        """Residuals (every gain) of recording ``i`` alone under ``model``."""
+        return self.z_of(i, self._tables([model], [i], self.steps)[0][0])
+
+
+def _values(effect: Effect, base: Params, u: Sequence[float]) -> dict[str, float]:
+    return {p.name: p.from_u(x, base) for p, x in zip(effect.params, u, strict=True)}
+
+
+def _request(effect: Effect, base: Params, u: Sequence[float]) -> tuple[Model, dict[str, float], tuple[float, ...]]:
+    vals = _values(effect, base, u)
+    return effect.model(base, vals), vals, tuple(float(x) for x in u)
+
+
+def _u_bounds(effect: Effect, base: Params) -> tuple[np.ndarray, np.ndarray]:
+    b = [p.u_bounds(base) for p in effect.params]
+    return np.array([x[0] for x in b]), np.array([x[1] for x in b])
+
+
+def _u_base(effect: Effect, base: Params) -> np.ndarray:
+    return np.array([p.to_u(p.baseline(base), base) for p in effect.params])
+
+
+def grid_points(effect: Effect, base: Params) -> list[np.ndarray]:
+    """The screening grid over the bounds (fit coordinates), without the baseline itself."""
+    lo, hi = _u_bounds(effect, base)
+    axes = [np.linspace(a, b, effect.grid_points) for a, b in zip(lo, hi, strict=True)]
+    u0 = _u_base(effect, base)
+    return [np.array(u) for u in itertools.product(*axes) if not np.allclose(u, u0)]
+
+
+def grid_spacing(effect: Effect, base: Params) -> float:
+    """Largest spacing of the screening grid (fit coordinates)."""
+    lo, hi = _u_bounds(effect, base)
+    return float(np.max(hi - lo)) / (effect.grid_points - 1)
+
+
+# ------------------------------------------------------------------------ screening
+
+
+@dataclasses.dataclass
+class Screen:
+    """The screening of one effect.
+
+    Attributes:
+        effect: the effect.
+        u: fit coordinates of its best grid point (the baseline's if none is better).
+        values: the parameter values there.
+        chi2_soft: chi^2 with the floors widened SOFT_SCREEN-fold at that point (ranking score).
+        chi2: chi^2 at the true floors there.
+        signature: mean |residual change| per feature kind that a probe of typical size of
+            the first parameter makes ({kind: mean |dz|}): the effect's measured signature.
+    """
+
+    effect: Effect
+    u: np.ndarray
+    values: dict[str, float]
+    chi2_soft: float
+    chi2: float
+    signature: dict[str, float]
+
+
+def screen(effects: Sequence[Effect], ev: Evaluator) -> list[Screen]:
+    """Evaluate every effect on its coarse grid (and a typical-size probe); best first."""
+    base = ev.base
+    requests, owners = [], []
+    for e in effects:
+        u0 = _u_base(e, base)
+        probe = u0.copy()
+        probe[0] = e.params[0].to_u(e.params[0].probe(base), base)
+        for j, u in enumerate([probe, *grid_points(e, base)]):
+            requests.append(_request(e, base, u))
+            owners.append((e.id, j == 0))
+    b0 = ev.base_eval
+    evals = ev.evaluate(requests)
+    _, gi = b0.total()
+    r0 = b0.vector(ev.rows, gi)
+    names = [k for i in ev.rows for k in ev.keys[i]]
+    out = []
+    for e in effects:
+        mine = [(x, is_probe) for x, (eid, is_probe) in zip(evals, owners, strict=True) if eid == e.id]
+        pts = [b0.at(e.baseline_values(base), _u_base(e, base))] + [x for x, _ in mine]
+        best = min(pts, key=lambda x: x.total(soft=SOFT_SCREEN)[0])
+        probe = next(x for x, p in mine if p)
+        kinds: dict[str, list[float]] = {}
+        for name, d in zip(names, probe.vector(ev.rows, gi) - r0, strict=True):
+            kinds.setdefault(name.split("/")[0], []).append(abs(d))
+        out.append(Screen(e, np.array(best.u), dict(best.values), best.total(soft=SOFT_SCREEN)[0], best.total()[0],
+                          {k: float(np.mean(v)) for k, v in kinds.items()}))
+    return sorted(out, key=lambda s: s.chi2_soft)
+
+
+# ------------------------------------------------------------------------ fitting
+
+
+@dataclasses.dataclass
+class Fit:
+    """A fitted effect.
+
+    Attributes:
+        effect: the effect.
+        best: the best evaluation.
+        chi2: its chi^2 (minimised over the gain); gain: that gain.
+        stderr: standard error of each parameter (nan where the Jacobian is degenerate).
+        jacobian: d residuals / d u at the optimum (all recordings, at ``gain``).
+        n_evaluations: models evaluated for this fit.
+        held_out_gain: summed held-out chi^2 gain over the leave-one-out folds.
+        folds: per held-out recording: its index, the refit values, its held-out gain.
+    """
+
+    effect: Effect
+    best: Evaluation
+    chi2: float
+    gain: float
+    stderr: dict[str, float]
+    jacobian: np.ndarray
+    n_evaluations: int
+    held_out_gain: float = math.nan
+    folds: list[dict] = dataclasses.field(default_factory=list)
+
+    @property
+    def k(self) -> int:
+        """Number of fitted parameters."""
+        return len(self.effect.params)
+
+
+def _local(ev: Evaluator, effect: Effect, cur: Evaluation, soft: float, size: float, xtol: float,
+           budget: int) -> tuple[Evaluation, list[Evaluation]]:
+    """Derivative-free local search at softness ``soft`` from ``cur``: bounded Brent in
+    [u - size, u + size] for one parameter, Nelder-Mead with an initial simplex of ``size``
+    for two. Returns the best point seen and the points evaluated."""
+    lo, hi = _u_bounds(effect, ev.base)
+    seen = [cur]
+
+    def f(u) -> float:
+        x = ev.one(*_request(effect, ev.base, np.clip(np.atleast_1d(u), lo, hi)))
+        seen.append(x)
+        return x.total(soft=soft)[0]
+
+    u0 = np.array(cur.u)
+    if u0.size == 1:
+        a, b = max(lo[0], u0[0] - size), min(hi[0], u0[0] + size)
+        if b - a > xtol:
+            minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": xtol, "maxiter": budget})
+    else:
+        simplex = np.array([u0, u0 + [size, 0.0], u0 + [0.0, size]])
+        for j in range(1, 3):  # step inwards at an upper bound
+            over = simplex[j] > hi
+            simplex[j][over] = u0[over] - size
+        minimize(f, u0, method="Nelder-Mead", bounds=list(zip(lo, hi, strict=True)),
+                 options={"initial_simplex": simplex, "xatol": xtol, "fatol": 0.05 * soft, "maxfev": budget})
+    return min(seen, key=lambda x: x.total(soft=soft)[0]), seen[1:]
+
+
+def _fd(ev: Evaluator, effect: Effect, at: Evaluation) -> list[Evaluation]:
+    """Forward-difference probes around ``at`` (stepping down at an upper bound)."""
+    _, hi = _u_bounds(effect, ev.base)
+    reqs = []
+    for j in range(len(effect.params)):
+        u = np.array(at.u)
+        u[j] += JAC_STEP_U if u[j] + JAC_STEP_U <= hi[j] else -JAC_STEP_U
+        reqs.append(_request(effect, ev.base, u))
+    return ev.evaluate(reqs)
+
+
+def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
+    """Refine ``effect`` from its screening point (see the module doc).
+
+    After the local searches, a quadratic response surface is fitted by least squares
+    to the points they evaluated (it averages over chi^2's roughness); its vertex, when
+    it lies inside the searched region and fits about as well as the best point, is
+    the estimate (the smoothed minimum rather than the luckiest rough one)."""
+    base = ev.base
+    lo, hi = _u_bounds(effect, base)
+    zero = ev.base_eval.at(effect.baseline_values(base), _u_base(effect, base))
+    first = zero if np.allclose(start.u, zero.u) else ev.one(*_request(effect, base, start.u))
+    cur = min((zero, first), key=lambda x: x.total(soft=SOFT_STAGES[0])[0])
+    n_eval = int(first is not zero)
+    spacing = grid_spacing(effect, base)
+    seen: list[Evaluation] = [cur]
+    for soft, size in zip(SOFT_STAGES, STAGE_SIZE, strict=True):
+        cur, pts = _local(ev, effect, cur, soft, size * spacing, 0.1 * size * spacing, LOCAL_BUDGET)
+        seen += pts
+        n_eval += len(pts)
+    radius = STAGE_SIZE[0] * spacing
+    surface = response_surface(seen, np.array(cur.u), radius)
+    if surface is not None:
+        _, vertex, rms = surface
+        if np.all(np.abs(vertex - np.array(cur.u)) <= radius) and np.all((vertex >= lo) & (vertex <= hi)):
+            at_vertex = ev.one(*_request(effect, base, vertex))
+            n_eval += 1
+            seen.append(at_vertex)
+            if at_vertex.total()[0] <= cur.total()[0] + 1.0 + rms:
+                cur = at_vertex
+    best = cur if cur.total()[0] < zero.total()[0] else zero
+    chi2, gi = best.total()
+    probes = _fd(ev, effect, best)
+    r0 = best.vector(ev.rows, gi)
+    J = np.column_stack([(p.vector(ev.rows, gi) - r0) / (p.u[j] - best.u[j]) for j, p in enumerate(probes)])
+    fit = Fit(effect, best, chi2, float(GAIN_GRID[gi]), {}, J, n_eval + len(probes))
+    fit.stderr = _stderr(fit, base, sum(len(k) for k in ev.keys), seen + probes, radius)
+    return fit
+
+
+def response_surface(points: Sequence[Evaluation], centre: np.ndarray,
+                     radius: float) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """Least-squares quadratic chi^2 ~ c + g du + du^T A du through the points within ``radius``
+    (fit coordinates, max norm) of ``centre``: (A, vertex, rms residual), or None when there are
+    too few points or A is not positive definite."""
+    k = centre.size
+    U, F = [], []
+    for x in points:
+        u = np.array(x.u)
+        if u.size == k and np.max(np.abs(u - centre)) <= radius and not any(np.allclose(u, v) for v in U):
+            U.append(u)
+            F.append(x.total()[0])
+    n_coef = 1 + k + k * (k + 1) // 2
+    if len(U) < n_coef + 2:
+        return None
+    d = np.array(U) - centre
+    cols = [np.ones(len(d))] + [d[:, j] for j in range(k)]
+    pairs = [(i, j) for i in range(k) for j in range(i, k)]
+    cols += [d[:, i] * d[:, j] for i, j in pairs]
+    X = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(X, np.array(F), rcond=None)
+    A = np.zeros((k, k))
+    for (i, j), c in zip(pairs, coef[1 + k:], strict=True):
+        A[i, j] += c if i == j else c / 2
+        A[j, i] += 0 if i == j else c / 2
+    if np.any(np.linalg.eigvalsh(A) <= 0):
+        return None
+    g = coef[1:1 + k]
+    vertex = centre - 0.5 * np.linalg.solve(A, g)
+    rms = float(np.sqrt(np.mean((X @ coef - np.array(F)) ** 2)))
+    return A, vertex, rms
+
+
+def _stderr(fit: Fit, base: Params, n: int, seen: Sequence[Evaluation], radius: float) -> dict[str, float]:
+    """Standard errors, the larger of two estimates, inflated by sqrt(chi^2 / (n - k)) when that
+    exceeds 1:
+
+    * the response surface A through the evaluated points (see :func:`response_surface`):
+      the 1-sigma region is where it rises by 1 + its rms roughness, cov = (1 + rms) A^-1;
+    * the Gauss-Newton curvature J^T J at the optimum (delta chi^2 = 1).
+
+    Chi^2 is a rough function of the parameters (see the module doc), so the local
+    curvature alone would understate the uncertainty.
+    """
+    k = fit.k
+    out = {p.name: math.nan for p in fit.effect.params}
+    inflate = max(1.0, fit.chi2 / max(n - k, 1))
+    covs = []
+    A = fit.jacobian.T @ fit.jacobian
+    if A.shape == (k, k) and np.all(np.isfinite(A)) and np.linalg.matrix_rank(A) == k:
+        covs.append(np.linalg.inv(A))
+    surface = response_surface(seen, np.array(fit.best.u), radius)
+    if surface is not None:
+        covs.append(np.linalg.inv(surface[0]) * (1.0 + surface[2]))
+    if not covs:
+        return out
+    for j, p in enumerate(fit.effect.params):
+        var = max(c[j, j] for c in covs) * inflate
+        out[p.name] = float(math.sqrt(max(var, 0.0)) * p.dvalue_du(fit.best.u[j], base))
+    return out
+
+
+def cross_validate(fit: Fit, ev: Evaluator) -> None:
+    """Leave-one-recording-out held-out gain (see the module doc); sets fit.held_out_gain, fit.folds."""
+    rows, base, b0 = ev.rows, ev.base, ev.base_eval
+    n = len(rows)
+    fit.folds = []
+    if n < 2:
+        fit.held_out_gain = math.nan
+        return
+    lo, hi = _u_bounds(fit.effect, base)
+    u_star, u_base = np.array(fit.best.u), _u_base(fit.effect, base)
+    offsets = np.cumsum([0] + [len(ev.keys[i]) for i in rows])
+    total = 0.0
+    for h in rows:
+        train = [i for i in rows if i != h]
+        _, gi = fit.best.total(train)
+        r_t = fit.best.vector(train, gi)
+        mask = np.ones(offsets[-1], bool)
+        mask[offsets[h]:offsets[h + 1]] = False
+        J_t = fit.jacobian[mask]
+        A = J_t.T @ J_t + PRIOR_WEIGHT * np.eye(fit.k)
+        delta = -np.linalg.solve(A, J_t.T @ r_t + PRIOR_WEIGHT * (u_star - u_base))
+        u_h = np.clip(u_star + delta, lo, hi)
+        values = _values(fit.effect, base, u_h)
+        z_h = cap(ev.held_out(fit.effect.model(base, values), h)[gi])
+        _, gb = b0.total(train)
+        gain_h = float(np.sum(b0.capped(h)[gb] ** 2) - np.sum(z_h**2))
+        total += gain_h
+        fit.folds.append({"held_out": ev.measured[h].spec.name, "values": values, "gain": gain_h})
+    fit.held_out_gain = total
+
+
+# ------------------------------------------------------------------------ selection
+
+
+@dataclasses.dataclass
+class Selection:
+    """The verdict.
+
+    Attributes:
+        winner: the selected fit, or None ("no missing physics detected").
+        ranked: every fitted effect, best (lowest penalised chi^2) first.
+        reasons: why each fitted effect was not selected ({effect id: reason}).
+    """
+
+    winner: Fit | None
+    ranked: list[Fit]
+    reasons: dict[str, str]
+
+
+def penalised(fit: Fit, n: int) -> float:
+    """BIC-like score: chi^2 + k ln n."""
+    return fit.chi2 + fit.k * math.log(max(n, 2))
+
+
+def select(fits: Sequence[Fit], chi2_base: float, n: int) -> Selection:
+    """The effect that explains the mismatch beyond the noise floor, or none.
+
+    An effect is detected when its chi^2 drop exceeds DETECT_MIN_DCHI2 plus its
+    penalty k ln n, and confirmed when its held-out gain reaches HOLDOUT_MIN_GAIN;
+    among those, the lowest penalised chi^2 wins.
+    """
+    ranked = sorted(fits, key=lambda x: penalised(x, n))
+    reasons, winner = {}, None
+    for x in ranked:
+        drop = chi2_base - x.chi2
+        need = DETECT_MIN_DCHI2 + x.k * math.log(max(n, 2))
+        if drop < need:
+            reasons[x.effect.id] = f"explains too little: chi2 drop {drop:.1f} below the detection threshold {need:.1f}"
+        elif not (x.held_out_gain >= HOLDOUT_MIN_GAIN):
+            reasons[x.effect.id] = (f"not confirmed on held-out recordings: held-out gain "
+                                    f"{x.held_out_gain:.1f} < {HOLDOUT_MIN_GAIN:g}")
+        elif winner is None:
+            winner = x
+        else:
+            reasons[x.effect.id] = (f"fits worse than {winner.effect.id}: penalised chi2 "
+                                    f"{penalised(x, n):.1f} vs {penalised(winner, n):.1f}")
+    return Selection(winner, ranked, reasons)

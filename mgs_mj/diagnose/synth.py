@@ -1,0 +1,134 @@
+"""Synthetic recordings with a known (hidden) effect, to test the diagnosis.
+
+A :class:`Condition` is one test run: a bench-top swing (frequency, amplitude,
+load, length) or a synthetic arm-swing IMU table (a pendulum of radius
+``imu_radius_m`` whose amplitude breathes slowly, sampled at ``imu_rate_hz``).
+:func:`make_recording` simulates it with the given parameters, optionally
+
+* with another integrator: ``"fine"`` (4x finer rigid-body and rotor steps) or
+  ``"reference"`` (the independent scipy integrator :mod:`mgs_mj.reference`, paper
+  model only, bench only);
+* with the IMU at an in-plane offset from the weight's axis (the recorded table is
+  what the offset IMU reads; the voltage is that of the true, axis excitation);
+* with measurement errors: white voltage noise [V] and a voltage gain error;
+* at another voltage sample rate,
+
+and returns an mgs-recording/1 :class:`~mgs_mj.recording.Recording`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from mgs_mj.diagnose.effects import offset_table
+from mgs_mj.excitation import BenchExcitation
+from mgs_mj.params import Params
+from mgs_mj.recording import BenchtopSpec, ImuTable, Recording
+
+INTEGRATORS = ("default", "fine", "reference")
+
+
+@dataclasses.dataclass(frozen=True)
+class Condition:
+    """One synthetic test run.
+
+    Attributes:
+        kind: ``benchtop`` or ``imu``.
+        freq_hz, amp_deg: swing frequency [Hz] and amplitude [deg].
+        load_ohm: load [ohm]; duration_s: length [s].
+        arm_length_m: bench arm (benchtop) [m].
+        imu_radius_m: pendulum radius of the arm swing (imu) [m].
+        imu_rate_hz: IMU sample rate (imu) [Hz].
+        mount_deg: rotation of the housing on the arm about the weight's axis (imu) [deg].
+    """
+
+    kind: str
+    freq_hz: float
+    amp_deg: float
+    load_ohm: float
+    duration_s: float
+    arm_length_m: float = 0.5
+    imu_radius_m: float = 0.35
+    imu_rate_hz: float = 100.0
+    mount_deg: float = 0.0
+
+    def label(self) -> str:
+        """A human label."""
+        if self.kind == "benchtop":
+            return f"bench {self.freq_hz:g} Hz {self.amp_deg:g} deg, {self.load_ohm:g} ohm"
+        return (f"imu arm swing {self.freq_hz:g} Hz {self.amp_deg:g} deg (mount {self.mount_deg:g} deg), "
+                f"{self.load_ohm:g} ohm")
+
+
+def arm_swing_table(cond: Condition, g_m_s2: float = 9.81) -> ImuTable:
+    """An IMU table at the weight's axis for a swinging arm: a pendulum of radius
+    imu_radius_m at amp (1 + 0.15 sin(2 pi 0.13 t)) sin(2 pi f t), the housing turned by
+    mount_deg on the arm (at 0: y towards the pivot, z along the weight's axis)."""
+    n = int(math.ceil(cond.duration_s * cond.imu_rate_hz)) + 2
+    t = np.arange(n) / cond.imu_rate_hz
+    w, wm = 2 * math.pi * cond.freq_hz, 2 * math.pi * 0.13
+    a0 = math.radians(cond.amp_deg)
+    env = a0 * (1 + 0.15 * np.sin(wm * t))
+    envd = a0 * 0.15 * wm * np.cos(wm * t)
+    envdd = -a0 * 0.15 * wm * wm * np.sin(wm * t)
+    s, c = np.sin(w * t), np.cos(w * t)
+    th = env * s
+    thd = envd * s + env * w * c
+    thdd = envdd * s + 2 * envd * w * c - env * w * w * s
+    r = cond.imu_radius_m
+    fx, fy = r * thdd + g_m_s2 * np.sin(th), r * thd**2 + g_m_s2 * np.cos(th)
+    cm, sm = math.cos(math.radians(cond.mount_deg)), math.sin(math.radians(cond.mount_deg))
+    acc = np.column_stack([cm * fx + sm * fy, -sm * fx + cm * fy, np.zeros(n)])
+    gyro = np.column_stack([np.zeros(n), np.zeros(n), thd])
+    return ImuTable(t, acc, gyro)
+
+
+def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
+             table: ImuTable | None) -> np.ndarray:
+    """Noise-free load voltage at rate_hz from t = 0 [V]."""
+    from mgs_mj.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP, run
+
+    exc = (BenchExcitation(cond.freq_hz, cond.amp_deg, cond.arm_length_m, params.g_m_s2)
+           if cond.kind == "benchtop" else table.to_excitation())
+    n = int(round(cond.duration_s * rate_hz)) + 1
+    if integrator == "reference":
+        from mgs_mj.reference import simulate_reference
+
+        if cond.kind != "benchtop":
+            raise ValueError("the reference integrator is used for bench-top conditions only")
+        rr = simulate_reference(params, exc, cond.load_ohm, cond.duration_s, rtol=1e-7, trace_dt=1.0 / rate_hz)
+        return np.interp(np.arange(n) / rate_hz, rr.trace["t"], rr.trace["v_load"])
+    div = 4 if integrator == "fine" else 1
+    res = run(exc, params, cond.load_ohm, cond.duration_s, timestep=DEFAULT_TIMESTEP / div,
+              rotor_substep=DEFAULT_ROTOR_SUBSTEP / div, voltage_rate_hz=rate_hz)
+    return res.v_load[:n]
+
+
+def make_recording(cond: Condition, params: Params, *, integrator: str = "default",
+                   imu_offset_m: tuple[float, float] = (0.0, 0.0), noise_v: float = 0.0, gain: float = 1.0,
+                   rate_hz: float = 20_000.0, seed: int = 0, label: str | None = None) -> Recording:
+    """Simulate ``cond`` with ``params`` and return it as a recording (see the module doc).
+
+    Args:
+        integrator: one of :data:`INTEGRATORS`.
+        imu_offset_m: where the IMU sits relative to the weight's axis (imu) [m].
+        noise_v: white voltage noise [V rms]; gain: voltage gain of the channel.
+        rate_hz: voltage sample rate [Hz] (>= 20 kHz).
+        seed: noise seed.
+    """
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    table = arm_swing_table(cond, params.g_m_s2) if cond.kind == "imu" else None
+    v = _voltage(cond, params, integrator, rate_hz, table)
+    rng = np.random.default_rng(seed)
+    v = gain * v + rng.normal(0.0, noise_v, v.size) if noise_v > 0 else gain * v
+    t = np.arange(v.size) / rate_hz
+    lab = label if label is not None else cond.label()
+    if cond.kind == "benchtop":
+        return Recording("benchtop", cond.load_ohm, cond.duration_s, t, v, label=lab,
+                         benchtop=BenchtopSpec(cond.freq_hz, cond.amp_deg, cond.arm_length_m))
+    recorded = offset_table(table, imu_offset_m) if any(imu_offset_m) else table
+    return Recording("imu", cond.load_ohm, cond.duration_s, t, v, imu=recorded, label=lab)

@@ -1,0 +1,52 @@
+"""The Python API: diagnose(recordings, baseline=...) -> Diagnosis, and its JSON document."""
+
+import json
+
+import pytest
+
+from mgs_mj.diagnose import baseline_params, diagnose
+from mgs_mj.diagnose.synth import Condition, make_recording
+from mgs_mj.params import Params, ParamsError
+
+CONDS = (Condition("benchtop", 1.5, 25.0, 550.0, 6.0), Condition("benchtop", 2.0, 18.0, 1200.0, 6.0))
+KEYS = {"verdict", "effect", "explanation", "parameters", "located", "before", "after", "held_out_gain",
+        "runners_up"}
+
+
+def test_recordings_from_a_finer_integrator_are_not_missing_physics():
+    """Small differences between two correct integrators are not an effect."""
+    recs = [make_recording(c, Params.nominal(), integrator="fine", noise_v=0.01, seed=i)
+            for i, c in enumerate(CONDS)]
+    d = diagnose(recs, "hybrid")
+    assert d.verdict == "none" and d.effect is None and d.after is None
+    assert d.explanation.startswith("No missing physics detected")
+    doc = d.to_json()
+    assert KEYS <= set(doc)
+    json.dumps(doc, allow_nan=False)  # strict JSON
+    assert doc["recordings"][0]["voltage_noise_V"] == pytest.approx(0.01, rel=0.1)
+
+
+def test_a_hidden_effect_is_named_fitted_and_validated():
+    params = Params.nominal().replace(T_cgt_Nm=1e-6)
+    recs = [make_recording(c, params, noise_v=0.01, seed=i) for i, c in enumerate(CONDS)]
+    d = diagnose(recs, "hybrid", effects=["rotor_coulomb", "rotor_quadratic_drag", "coil_inductance"])
+    doc = d.to_json()
+    assert doc["verdict"] == "missing_physics" and doc["effect"] == "rotor_coulomb"
+    p = doc["parameters"]["T_cgt_Nm"]
+    assert p["value"] == pytest.approx(1e-6, rel=0.2) and p["unit"] == "N m" and p["stderr"] > 0
+    assert doc["after"]["chi2"] < 0.2 * doc["before"]["chi2"] and doc["held_out_gain"] > 9
+    assert {r["effect"] for r in doc["runners_up"]} == {"rotor_quadratic_drag", "coil_inductance"}
+    assert all(r["why_lost"] for r in doc["runners_up"])
+    assert "rotor" in doc["explanation"] and "chi2 falls" in doc["explanation"]
+    assert doc["located"]["summary"]
+
+
+def test_baselines_by_name_file_or_object(tmp_path):
+    assert baseline_params("viscous").T_c_Nm == 0.0
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps({"deadband_deg": 12.0}))
+    assert baseline_params(f).deadband_deg == 12.0
+    p = Params.nominal().replace(k_Nm_per_rad=1e-5)
+    assert baseline_params(p) is p
+    with pytest.raises(ParamsError, match="no such parameter file"):
+        baseline_params(tmp_path / "missing.json")
