@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -10,8 +11,11 @@ SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "discrepancy_proo
 
 
 def _proof():
+    if "discrepancy_proof" in sys.modules:
+        return sys.modules["discrepancy_proof"]
     spec = importlib.util.spec_from_file_location("discrepancy_proof", SCRIPT)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules["discrepancy_proof"] = mod  # so its pool workers can pickle its functions by name
     spec.loader.exec_module(mod)
     return mod
 
