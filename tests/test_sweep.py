@@ -217,12 +217,12 @@ def test_killed_sweep_reruns_to_every_row_exactly_once(tmp_path):
     subprocess.run([sys.executable, str(script), str(tmp_path / "whole")], check=True, timeout=300)
     rng = random.Random(1234)
     done_at_kill = []
-    for _ in range(4):
+    for _ in range(10):
         start = _lines(out / RESULTS_NAME)
         proc = subprocess.Popen([sys.executable, str(script), str(out)])
         while proc.poll() is None and _lines(out / RESULTS_NAME) <= max(start, 1):
-            time.sleep(0.005)  # until this trial has written a row
-        time.sleep(rng.uniform(0.0, 0.3))  # then a random moment later
+            time.sleep(0.002)  # until this trial has written a row
+        time.sleep(rng.uniform(0.0, 0.05))  # then a random moment later (short: a fast machine ends sooner)
         if proc.poll() is not None:
             break
         workers = psutil.Process(proc.pid).children()
