@@ -993,7 +993,8 @@ def _meta_for(rec: Recording) -> dict[str, Any]:
     return meta
 
 
-def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: bool = True) -> Path:
+def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: bool = True,
+                    extra: Callable[[Path], None] | None = None) -> Path:
     """Write `rec` as an mgs-recording/1 directory at `path`, atomically (see :func:`atomic_dir`).
 
     Writes meta.json (format, excitation, load_ohm, duration_s, the benchtop / imu block, label and
@@ -1006,6 +1007,8 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
             meta.json) or empty; anything else is refused.
         rec: the recording.
         overwrite: if False, refuse (FileExistsError) when `path` exists.
+        extra: called with the temporary directory to add files (a summary) that are
+            committed together with the recording.
 
     Returns:
         The target path.
@@ -1042,6 +1045,8 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
         except RecordingError as e:
             raise RecordingError(e.path.replace(os.fspath(tmp), os.fspath(target)), e.where,
                                  f"refusing to write: {e.problem}") from None
+        if extra is not None:
+            extra(tmp)
     return target
 
 

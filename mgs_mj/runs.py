@@ -17,7 +17,7 @@ import numpy as np
 
 from mgs_mj import plugin
 from mgs_mj.excitation import BenchExcitation, Excitation, ImuExcitation
-from mgs_mj.recording import BenchtopSpec, ImuTable, Recording, atomic_dir, read_recording
+from mgs_mj.recording import BenchtopSpec, ImuTable, Recording, read_recording
 from mgs_mj.simulate import Result
 
 TRACE_COLUMNS = ("t_s", "drive_rad", "phi_rad", "phid_rad_s", "beta_rad", "alpha_rad", "alphad_rad_s",
@@ -59,15 +59,7 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
                                    duration_s=1.0 / result.voltage_rate_hz)
         return write_recording_streamed(out_dir, to_recording(head), result.v_load, result.voltage_rate_hz,
                                         result.duration_s, extra)
-    with atomic_dir(out_dir) as tmp:
-        write_recording(tmp / "recording", to_recording(result))
-        for name in ("meta.json", "voltage.csv", "imu.csv", "arm.csv"):
-            src = tmp / "recording" / name
-            if src.exists():
-                src.rename(tmp / name)
-        (tmp / "recording").rmdir()
-        extra(tmp)
-    return out_dir
+    return write_recording(out_dir, to_recording(result), extra=extra)
 
 
 def excitation_of(rec: Recording, g_m_s2: float = 9.81) -> Excitation:
