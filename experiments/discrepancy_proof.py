@@ -36,6 +36,7 @@ import numpy as np
 from mgs_mj.diagnose.effects import CATALOGUE, by_id
 from mgs_mj.params import Params
 from mgs_mj.recording import atomic_write_text, write_recording
+from mgs_mj.reference import ReferenceSolverError
 
 WEAK = ((1.1, 25.0), (1.25, 18.0), (1.0, 35.0))
 STRONG = ((1.25, 25.0), (1.5, 18.0), (1.5, 25.0), (2.0, 18.0))
@@ -137,14 +138,21 @@ def run_case(spec: dict, workers: int = 1) -> dict:
     params = Params.nominal("hybrid").replace(**fields) if spec["index"] == 0 else base.replace(**fields)
     offset = (truth.get("r_x_m", 0.0), truth.get("r_y_m", 0.0))
     t0 = time.perf_counter()
+    used = []
     with tempfile.TemporaryDirectory(prefix="mgs-proof-") as tmp:
         dirs = []
         for j, c in enumerate(spec["conditions"]):
             cond = Condition(**c)
             integ = spec["integrator"] if not (spec["integrator"] == "reference" and cond.kind == "imu") else "fine"
-            rec = make_recording(cond, params, integrator=integ, imu_offset_m=offset, noise_v=spec["noise_v"],
-                                 gain=spec["gain"], rate_hz=spec["rate_hz"], seed=1000 * spec["index"] + j,
-                                 label=f"case {spec['index']} run {j}")
+            kw = dict(imu_offset_m=offset, noise_v=spec["noise_v"], gain=spec["gain"], rate_hz=spec["rate_hz"],
+                      seed=1000 * spec["index"] + j, label=f"case {spec['index']} run {j}")
+            try:
+                rec = make_recording(cond, params, integrator=integ, **kw)
+            except ReferenceSolverError as exc:  # the scipy reference gave up: make it with the fine step
+                print(f"  case {spec['index']} run {j}: reference failed ({exc}); using the fine step", flush=True)
+                integ = "fine"
+                rec = make_recording(cond, params, integrator=integ, **kw)
+            used.append(integ)
             dirs.append(write_recording(Path(tmp) / f"run-{j}", rec))
         t_gen = time.perf_counter() - t0
         d = diagnose(dirs, spec["baseline"], workers=workers)
@@ -170,7 +178,8 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "explanation": doc["explanation"],
             "runners_up": [{k: r.get(k) for k in ("effect", "parameters", "chi2", "penalised_chi2", "held_out_gain",
                                                   "why_lost")} for r in doc["runners_up"][:3]],
-            "diagnose_s": doc["wall_s"], "generate_s": t_gen, "n_runs": doc["n_runs"],
+            "ambiguous_with": doc.get("ambiguous_with", []),
+            "diagnose_s": doc["wall_s"], "generate_s": t_gen, "n_runs": doc["n_runs"], "integrators_used": used,
             "n_recordings": len(spec["conditions"]),
             "recording_s": sum(c["duration_s"] for c in spec["conditions"])}
 
@@ -216,8 +225,10 @@ def summarise(results: list[dict]) -> str:
     missed = sum(r["found"] == "none" for r in effects)
     rec = [r["primary_error"] for r in effects if r["correct"] and r["primary_error"] is not None]
     ok_rec = sum(e <= RECOVERY_TOL for e in rec)
+    flagged = sum(1 for r in results if not r["correct"] and r["spec"]["kind"] in r.get("ambiguous_with", []))
     lines += ["",
-              f"correct identification: {correct}/{n} = {100 * correct / max(n, 1):.0f} % (target >= 90 %)",
+              f"correct identification: {correct}/{n} = {100 * correct / max(n, 1):.0f} % (target >= 90 %)"
+              + (f"; {flagged} more named the truth as a near-equal rival (reported ambiguous)" if flagged else ""),
               f"false positives among {len(controls)} controls: {fp} (target <= 1)",
               f"missed effects: {missed}/{len(effects)}",
               f"parameter recovery (primary parameter, correctly named): {ok_rec}/{len(rec)} within "
@@ -267,29 +278,37 @@ def main(argv: list[str] | None = None) -> int:
           f"{len(todo)} to run on {args.workers} workers; results in {out}/", flush=True)
     t0 = time.perf_counter()
     results = dict(done)
-    if todo:
-        if args.workers > 1:
-            with cf.ProcessPoolExecutor(args.workers) as ex:
-                futs = {ex.submit(_job, (s, str(out))): s for s in todo}
-                for f in cf.as_completed(futs):
-                    r = f.result()
-                    results[r["spec"]["index"]] = r
-                    print(f"  case {r['spec']['index']:3d}: true {r['spec']['kind']:<20s} found {r['found']:<20s} "
-                          f"({r['diagnose_s']:.0f} s)", flush=True)
-        else:
-            for s in todo:
-                r = _job((s, str(out)))
-                results[s["index"]] = r
-                print(f"  case {s['index']:3d}: true {s['kind']:<20s} found {r['found']:<20s} "
-                      f"({r['diagnose_s']:.0f} s)", flush=True)
+    failed = []
+
+    def report(spec: dict, get) -> None:
+        try:
+            r = get()
+        except Exception as exc:  # a case that cannot be made or diagnosed is reported, not fatal
+            failed.append((spec["index"], f"{type(exc).__name__}: {exc}"))
+            print(f"  case {spec['index']:3d}: FAILED ({type(exc).__name__}: {exc})", flush=True)
+            return
+        results[spec["index"]] = r
+        print(f"  case {spec['index']:3d}: true {spec['kind']:<20s} found {r['found']:<20s} "
+              f"({r['diagnose_s']:.0f} s)", flush=True)
+
+    if args.workers > 1 and len(todo) > 1:
+        with cf.ProcessPoolExecutor(args.workers) as ex:
+            futs = {ex.submit(_job, (s, str(out))): s for s in todo}
+            for f in cf.as_completed(futs):
+                report(futs[f], f.result)
+    else:
+        for s in todo:
+            report(s, lambda s=s: _job((s, str(out))))
     ordered = [results[i] for i in sorted(results)]
     print()
     print(summarise(ordered))
+    for index, why in failed:
+        print(f"case {index} failed: {why}")
     print(f"\nwall time of this invocation: {time.perf_counter() - t0:.0f} s")
     if args.json:
         atomic_write_text(args.json, json.dumps(ordered, indent=1) + "\n")
         print(f"wrote {args.json}")
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

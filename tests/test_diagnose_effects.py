@@ -43,6 +43,16 @@ def test_every_effect_contains_the_baseline_and_makes_valid_parameters(damping):
             assert m.params != base
 
 
+def test_coulomb_refits_the_viscous_loss_only_against_a_viscous_only_baseline():
+    coulomb = by_id("weight_coulomb")
+    against_viscous = coulomb.for_baseline(Params.nominal("viscous"))
+    against_hybrid = coulomb.for_baseline(Params.nominal("hybrid"))
+    assert [p.name for p in against_viscous.params] == ["T_c_Nm", "b_m_Nms"]
+    assert [p.name for p in against_hybrid.params] == ["T_c_Nm"]
+    assert against_hybrid.grid_points == 8
+    assert by_id("weight_viscous").for_baseline(Params.nominal("hybrid")) is by_id("weight_viscous")
+
+
 def test_unknown_effect_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown effect 'gremlins'"):
         by_id("gremlins")

@@ -67,6 +67,7 @@ class Diagnosis:
         rejected: recordings left out, with the reason.
         measured, recordings, base_eval, best_eval: data behind the report.
         baseline: description of the baseline model; wall_s: wall time [s]; n_runs: simulations run.
+        rivals: confirmed effects the data hardly tell apart from the named one.
     """
 
     verdict: str
@@ -88,6 +89,7 @@ class Diagnosis:
     base_params: Params
     wall_s: float
     n_runs: int
+    rivals: list[str] = dataclasses.field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document (plain types, non-finite numbers as null)."""
@@ -97,6 +99,7 @@ class Diagnosis:
             "effect_info": None if self.effect is None else _effect_info(self.effect),
             "parameters": self.parameters, "located": self.located, "before": self.before,
             "after": self.after, "held_out_gain": self.held_out_gain, "runners_up": self.runners_up,
+            "ambiguous_with": self.rivals,
             "screened": self.screened,
             "rejected": [{"recording": r.name, "reason": r.reason} for r in self.rejected],
             "recordings": [_noise_summary(m) for m in self.measured],
@@ -199,7 +202,8 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     for r in rejected:
         say(f"rejected {r.name}: {r.reason}")
     measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
-    cands = [fx.by_id(e) for e in effects] if effects is not None else list(fx.CATALOGUE)
+    chosen = fx.CATALOGUE if effects is None else [fx.by_id(e) for e in effects]
+    cands = [e.for_baseline(base) for e in chosen]
     if not any(m.spec.kind == "imu" for m in measured):
         cands = [e for e in cands if not e.imu_only]
     desc = base.damping if str(baseline) in ("hybrid", "viscous") else str(baseline)
@@ -260,8 +264,10 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         return Diagnosis("none", None, expl, {}, loc, before, None, None, runners, screened, rejected, measured,
                          [r for _, r in accepted], base_eval, None, desc, base, time.perf_counter() - t0, n_runs)
     params = _param_doc(w, base)
+    rivals = "".join(f"; {r.effect.title} ({r.effect.id}) explains it nearly as well (penalised chi2 "
+                     f"{penalised(r, n):.1f} vs {penalised(w, n):.1f})" for r in sel.rivals)
     expl = (f"The baseline ({desc}) misses {w.effect.title} ({_fmt_params(params)}), which shows mostly in "
-            f"{loc['summary']}; with it chi2 falls from {chi2_0:.1f} to {w.chi2:.1f} over {n} features.")
+            f"{loc['summary']}; with it chi2 falls from {chi2_0:.1f} to {w.chi2:.1f} over {n} features{rivals}.")
     return Diagnosis("missing_physics", w.effect.id, expl, params, loc, before, after, w.held_out_gain,
                      runners, screened, rejected, measured, [r for _, r in accepted], base_eval, w.best, desc, base,
-                     time.perf_counter() - t0, n_runs)
+                     time.perf_counter() - t0, n_runs, [r.effect.id for r in sel.rivals])

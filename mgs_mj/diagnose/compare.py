@@ -45,12 +45,17 @@ count, a quarter drive period in the first pulse, ~1.5 % in energies (measured).
 GAIN_TOL = 0.05
 """Voltage-gain nuisance range (+-, relative)."""
 GAIN_GRID = np.linspace(1.0 - GAIN_TOL, 1.0 + GAIN_TOL, 41)
+"""The gains the nuisance is profiled over (steps of 0.25 %)."""
 MISSING_Z = 2.0
+"""Residual of a feature one side has and the other lacks (e.g. an interval with < 2 pulses)."""
 Z_CAP = 10.0
+"""Soft cap of a normalised residual."""
 WEAK_RATE_HZ = 0.5
 """A recording with fewer recorded pulses per second than this counts as weakly excited."""
 LOW_LOAD_OHM = 900.0
+"""Loads below this count as low (the paper's 550 vs 1200 ohm) when locating a mismatch."""
 NOISE_SEED = 20240611
+"""Seed of the noise added to simulations (plus the recording's index): reproducible."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -300,7 +305,7 @@ def describe_location(loc: dict) -> str:
     what = pick.get("quantity", (None, 0.0))[0]
     part = pick.get("pulse_part", (None, 0.0))[0]
     part = None if part is None else part if part.startswith("the ") else f"the {part}"
-    feature = (f"the {what} of {part}" if what and part else f"the {what}" if what else part or "every feature")
+    feature = (f"the {what} of {part}" if what and part else f"the {what}" if what else part or "all features")
     which = " ".join(pick[a][0] for a in ("strength", "load", "excitation") if a in pick)
     where = f"{which} recordings" if which else "all recordings"
     sign = pick.get("quantity", pick.get("pulse_part", ("", 0.0)))[1]

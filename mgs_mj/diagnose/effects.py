@@ -46,6 +46,8 @@ class EffectParam:
             (so 0 and sign changes are reachable), logarithmic above it; a relative
             parameter uses 1e-3 of its baseline (logarithmic).
         relative: bounds and ref are relative to the baseline value.
+        only_without: fitted only when the baseline's field of this name is 0 (see the
+            ``weight_coulomb`` entry); "" = always fitted.
     """
 
     name: str
@@ -55,6 +57,7 @@ class EffectParam:
     ref: float
     scale: float = 1.0
     relative: bool = False
+    only_without: str = ""
 
     def baseline(self, base: Params) -> float:
         """The parameter's value in the baseline model."""
@@ -141,6 +144,12 @@ class Effect:
         offset = (float(values.get("r_x_m", 0.0)), float(values.get("r_y_m", 0.0)))
         return Model(base.replace(**fields) if fields else base, offset)
 
+    def for_baseline(self, base: Params) -> Effect:
+        """This effect as fitted against ``base``: without the parameters whose
+        ``only_without`` field the baseline already has."""
+        keep = tuple(p for p in self.params if not (p.only_without and getattr(base, p.only_without)))
+        return self if keep == self.params else dataclasses.replace(self, params=keep)
+
     def baseline_values(self, base: Params) -> dict[str, float]:
         """The parameters' values in the baseline model."""
         return {p.name: p.baseline(base) for p in self.params}
@@ -154,7 +163,12 @@ class Effect:
 CATALOGUE: tuple[Effect, ...] = (
     Effect("weight_coulomb", "Coulomb (dry) friction on the oscillating weight", "excitation",
            (EffectParam("T_c_Nm", "N m", 0.0, 3e-4, 4e-5, 1e-5),
-            EffectParam("b_m_Nms", "N m s", 0.0, 1e-4, 1e-5, 1e-6)),
+            # Against a viscous-only baseline (T_c = 0), adding dry friction splits the fitted
+            # viscous loss into a dry and a smaller viscous part (the paper's hybrid set, eq. (5),
+            # Fig. 9), so b_m is refitted too. A baseline that already has T_c > 0 keeps its b_m:
+            # a changed b_m there is the separate weight_viscous effect, and fitting both would
+            # make T_c and b_m trade off against each other on short recordings.
+            EffectParam("b_m_Nms", "N m s", 0.0, 1e-4, 1e-5, 1e-6, only_without="T_c_Nm")),
            "an excitation threshold: weak drives lose their pulses, the pulse rate drops most where the "
            "weight moves least; pulse waveform unchanged",
            "Section II B eq. (5) and Fig. 9: hybrid viscous + Coulomb bearing losses vs viscous only"),

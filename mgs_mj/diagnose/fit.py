@@ -61,12 +61,14 @@ DETECT_MIN_DCHI2 = 25.0
 """Least chi^2 drop an effect must bring (a 5-sigma improvement) to be detected."""
 HOLDOUT_MIN_GAIN = 9.0
 """Least held-out chi^2 gain (summed over leave-one-recording-out folds) to be confirmed."""
+AMBIGUOUS_DCHI2 = 4.0
+"""A confirmed runner-up within this penalised chi^2 of the winner is reported as a rival."""
 SOFT_SCREEN = 10.0
 """Floors widened this much to rank the screening grid (a wide, smooth basin)."""
 SOFT_STAGES = (3.0, 1.0)
 """Floor widening of the refinement stages, the true floors last."""
-STAGE_SIZE = (0.6, 0.18)
-"""Initial search size of each stage, in grid spacings."""
+STAGE_SIZE = (1.0, 0.25)
+"""Search size of each stage, in grid spacings (the first reaches the neighbouring grid points)."""
 LOCAL_BUDGET = 14
 """Models evaluated at most by each refinement stage."""
 JAC_STEP_U = 0.05
@@ -445,32 +447,38 @@ def response_surface(points: Sequence[Evaluation], centre: np.ndarray,
 
 
 def _stderr(fit: Fit, base: Params, n: int, seen: Sequence[Evaluation], radius: float) -> dict[str, float]:
-    """Standard errors, the larger of two estimates, inflated by sqrt(chi^2 / (n - k)) when that
-    exceeds 1:
+    """Standard errors, the largest of three estimates, inflated by sqrt(chi^2 / (n - k)) when
+    that exceeds 1:
 
+    * the Gauss-Newton curvature J^T J at the optimum (delta chi^2 = 1);
     * the response surface A through the evaluated points (see :func:`response_surface`):
       the 1-sigma region is where it rises by 1 + its rms roughness, cov = (1 + rms) A^-1;
-    * the Gauss-Newton curvature J^T J at the optimum (delta chi^2 = 1).
+    * the acceptance region: half the spread of the evaluated points within ``radius``
+      whose chi^2 is within 1 + R of the best, R the roughness (the response surface's rms,
+      or the median chi^2 step between the points when it cannot be fitted).
 
     Chi^2 is a rough function of the parameters (see the module doc), so the local
     curvature alone would understate the uncertainty.
     """
     k = fit.k
-    out = {p.name: math.nan for p in fit.effect.params}
+    u0 = np.array(fit.best.u)
     inflate = max(1.0, fit.chi2 / max(n - k, 1))
-    covs = []
+    var = np.zeros(k)
     A = fit.jacobian.T @ fit.jacobian
     if A.shape == (k, k) and np.all(np.isfinite(A)) and np.linalg.matrix_rank(A) == k:
-        covs.append(np.linalg.inv(A))
-    surface = response_surface(seen, np.array(fit.best.u), radius)
+        var = np.maximum(var, np.diag(np.linalg.inv(A)))
+    surface = response_surface(seen, u0, radius)
+    near = [x for x in seen if len(x.u) == k and np.max(np.abs(np.array(x.u) - u0)) <= radius]
     if surface is not None:
-        covs.append(np.linalg.inv(surface[0]) * (1.0 + surface[2]))
-    if not covs:
-        return out
-    for j, p in enumerate(fit.effect.params):
-        var = max(c[j, j] for c in covs) * inflate
-        out[p.name] = float(math.sqrt(max(var, 0.0)) * p.dvalue_du(fit.best.u[j], base))
-    return out
+        var = np.maximum(var, np.diag(np.linalg.inv(surface[0])) * (1.0 + surface[2]))
+        rough = surface[2]
+    else:
+        chi = np.sort([x.total()[0] for x in near])
+        rough = float(np.median(np.diff(chi))) if chi.size > 2 else 0.0
+    ok = np.array([x.u for x in near if x.total()[0] <= fit.chi2 + 1.0 + rough] + [list(u0)])
+    var = np.maximum(var, ((ok.max(axis=0) - ok.min(axis=0)) / 2.0) ** 2)
+    return {p.name: float(math.sqrt(var[j] * inflate) * p.dvalue_du(fit.best.u[j], base))
+            for j, p in enumerate(fit.effect.params)}
 
 
 def cross_validate(fit: Fit, ev: Evaluator) -> None:
@@ -515,11 +523,14 @@ class Selection:
         winner: the selected fit, or None ("no missing physics detected").
         ranked: every fitted effect, best (lowest penalised chi^2) first.
         reasons: why each fitted effect was not selected ({effect id: reason}).
+        rivals: confirmed effects whose penalised chi^2 is within AMBIGUOUS_DCHI2 of the
+            winner's: the data hardly tell them apart.
     """
 
     winner: Fit | None
     ranked: list[Fit]
     reasons: dict[str, str]
+    rivals: list[Fit] = dataclasses.field(default_factory=list)
 
 
 def penalised(fit: Fit, n: int) -> float:
@@ -532,10 +543,11 @@ def select(fits: Sequence[Fit], chi2_base: float, n: int) -> Selection:
 
     An effect is detected when its chi^2 drop exceeds DETECT_MIN_DCHI2 plus its
     penalty k ln n, and confirmed when its held-out gain reaches HOLDOUT_MIN_GAIN;
-    among those, the lowest penalised chi^2 wins.
+    among those, the lowest penalised chi^2 wins; confirmed ones within
+    AMBIGUOUS_DCHI2 of it are its rivals.
     """
     ranked = sorted(fits, key=lambda x: penalised(x, n))
-    reasons, winner = {}, None
+    reasons, winner, rivals = {}, None, []
     for x in ranked:
         drop = chi2_base - x.chi2
         need = DETECT_MIN_DCHI2 + x.k * math.log(max(n, 2))
@@ -549,4 +561,7 @@ def select(fits: Sequence[Fit], chi2_base: float, n: int) -> Selection:
         else:
             reasons[x.effect.id] = (f"fits worse than {winner.effect.id}: penalised chi2 "
                                     f"{penalised(x, n):.1f} vs {penalised(winner, n):.1f}")
-    return Selection(winner, ranked, reasons)
+            if penalised(x, n) - penalised(winner, n) < AMBIGUOUS_DCHI2:
+                rivals.append(x)
+                reasons[x.effect.id] += " (nearly as good: the data hardly tell them apart)"
+    return Selection(winner, ranked, reasons, rivals)
