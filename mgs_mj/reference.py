@@ -76,6 +76,7 @@ __all__ = ["ReferenceResult", "ReferenceSolverError", "simulate_reference",
 
 JUMP_END_SPEED_RAD_S = 5.0   # a jump ends when |alphad| stays below this ...
 JUMP_END_HOLD_S = 0.010      # ... for this long
+REARM_MARGIN = 1e-6          # relative: a slow rotor counts as fast again only above v (1 + this)
 
 # weight modes
 FREE, STUCK, ENGAGED, HELD = "free", "stuck", "engaged", "held"
@@ -296,9 +297,14 @@ def _monitor_events(monitor: str, well: float, half_well: float, t_end: float, t
     if monitor == FAST:  # |alphad| falls below the threshold (two smooth crossings)
         return [_event(lambda t, y: y[4] - v, -1, "slow", t0, 1e-6),
                 _event(lambda t, y: y[4] + v, 1, "slow", t0, 1e-6)]
-    # SLOW: |alphad| rises above it again, or has stayed below it long enough
-    return [_event(lambda t, y: y[4] - v, 1, "fast", t0, 1e-6),
-            _event(lambda t, y: y[4] + v, -1, "fast", t0, 1e-6),
+    # SLOW: |alphad| rises above it again, or has stayed below it long enough. The re-arm
+    # threshold sits a hair above v (REARM_MARGIN): a speed maximum that just touches v would
+    # otherwise cross it twice within 1e-12 s, and every restart would find the same pair of
+    # roots again (chattering, seen at 1.5 Hz / 18 deg / 550 ohm, t = 19.347 s). The margin is
+    # far below what the discrete detector of mgs_mj.mechanism.jumps resolves.
+    v_up = v * (1.0 + REARM_MARGIN)
+    return [_event(lambda t, y: y[4] - v_up, 1, "fast", t0, 1e-6),
+            _event(lambda t, y: y[4] + v_up, -1, "fast", t0, 1e-6),
             _event(lambda t, y: t - t_end, 1, "timer", t0)]
 
 

@@ -10,6 +10,7 @@ import pytest
 from mgs_mj.excitation import BenchExcitation
 from mgs_mj.params import Params
 from mgs_mj.reference import ReferenceSolverError, simulate_reference
+from mgs_mj.simulate import run
 
 G = 9.81
 
@@ -107,6 +108,18 @@ def test_trace_and_invariants(hybrid):
 def test_restart_guard_raises(hybrid):
     with pytest.raises(ReferenceSolverError, match="restarts"):
         simulate_reference(hybrid, BenchExcitation(1.25, 25.0), 1200.0, 2.0, max_events=5)
+
+
+@pytest.mark.slow
+def test_a_speed_maximum_touching_the_jump_threshold_does_not_chatter(hybrid):
+    # 1.5 Hz / 18 deg / 550 ohm reaches, at t = 19.347 s, a rotor-speed maximum within 1e-12 of
+    # JUMP_END_SPEED_RAD_S; without the re-arm margin every restart found the same pair of
+    # threshold crossings again and the run stopped with "chattering".
+    ref = simulate_reference(hybrid, BenchExcitation(1.5, 18.0), 550.0, 20.0, rtol=1e-7)
+    assert abs(ref.audit["closure_rel"]) < 1e-5
+    mj = run(BenchExcitation(1.5, 18.0), hybrid, 550.0, 20.0)
+    assert len(ref.jumps) == len(mj.jumps)
+    assert ref.mean_power_W == pytest.approx(mj.mean_power_W, rel=0.01)
 
 
 # ---- stiction --------------------------------------------------------------------------
