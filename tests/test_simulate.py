@@ -13,6 +13,15 @@ FREQS = (0.8, 0.91, 1.1, 1.25)
 AMPS = (12.5, 18.0, 25.0)
 
 
+@pytest.mark.parametrize("extension", [{"T_cgt_Nm": 1.42e-6}, {"T_cgt_Nm": 5e-6}, {"b_gt2_Nms2": 3e-11},
+                                       {"L_coil_H": 0.5}, {"detent_asym": 0.5}])
+def test_energy_audit_closes_with_the_model_extensions(extension):
+    # the rotor dry friction's smoothed law is a stiff damper at rest: one quiet RK4 step
+    # of 5e-4 s across it chattered and the audit was 7 % off at 1.25 Hz / 18 deg / 550 ohm
+    res = run(BenchExcitation(1.25, 18.0), Params.nominal().replace(**extension), 550.0, 14.0)
+    assert abs(res.audit["closure_rel"]) < 0.01
+
+
 def test_energy_audit_closes_over_40_s(bench_run_40s):
     a = bench_run_40s.audit
     assert bench_run_40s.n_jumps > 20

@@ -19,7 +19,8 @@ of dt; :func:`mechanism_step` then
 Outside a jump, with the rotor below QUIET_ROTOR_RAD_S, it takes one RK4 step per
 rigid step: the rotor then only creeps in its detent well (the well's ~266 Hz is
 still 7 steps a period at 5e-4 s), and a break-away starts slowly enough that the
-next step is already fine.
+next step is already fine. A coil inductance or a rotor dry friction (whose smoothed
+law is a stiff damper at rest) asks for more steps: h stays within their time constants.
 
 :func:`weight_band` gives the torque law the weight must see during the next step.
 """
@@ -28,22 +29,25 @@ import math
 
 from numba import njit
 
-from mgs_mj.mechanism.generator import load_voltage, rotor_rk4
+from mgs_mj.mechanism.generator import COULOMB_SMOOTH_RAD_S, load_voltage, rotor_rk4
 from mgs_mj.mechanism.jumps import update_jump
 from mgs_mj.mechanism.layout import (
     FAIL_NONFINITE,
     FAIL_OVERSPEED,
     MAX_ROTOR_RAD_S,
+    P_BGT,
     P_BM,
     P_DB,
     P_ETA1,
     P_ETA2,
     P_H,
+    P_IGT,
     P_K,
     P_LC,
     P_RC,
     P_RL,
     P_TC,
+    P_TCGT,
     P_VDT,
     QUIET_ROTOR_RAD_S,
     S_ALPHA,
@@ -107,6 +111,10 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
     n = 1 if quiet else max(1, int(math.ceil(dt / P[P_H] - 1e-9)))
     if P[P_LC] > 0.0:  # keep RK4 inside the coil's L/R time constant
         n = max(n, int(math.ceil(dt * (P[P_RC] + P[P_RL]) / P[P_LC] - 1e-9)))
+    # ... and inside the rotor drag's time constant: near rest the smoothed Coulomb drag is a
+    # damper T_cgt / COULOMB_SMOOTH_RAD_S (700 b_gt at T_cgt = 1.4e-6 N m), and one quiet step of
+    # 5e-4 s across it (h lambda = 13) chatters and books spurious loss (audit 7 % off).
+    n = max(n, int(math.ceil(dt * (P[P_BGT] + P[P_TCGT] / COULOMB_SMOOTH_RAD_S) / P[P_IGT] - 1e-9)))
     h = dt / n
     rate = dbeta / dt
     alpha, alphad, beta, cur = S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I]
