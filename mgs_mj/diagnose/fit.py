@@ -17,8 +17,10 @@ to fine and derivative-free, on a chi^2 whose floors are first widened
 * :func:`fit_effect` refines the leading effects from their best grid point with
   derivative-free local searches (bounded Brent for one
   parameter, Nelder-Mead for two), the floors narrowed stage by stage to the true
-  ones; the standard errors come from the Gauss-Newton curvature at the optimum,
-  widened for the landscape's roughness.
+  ones, then a regular design around their best point and the quadratic response
+  surface through it (the valley's floor rather than the plateau the searches met);
+  the standard errors come from the Gauss-Newton curvature, the surface and the
+  spread of the points that fit about as well.
 * :func:`cross_validate` scores each recording held out: the effect is refitted on
   the others (a Gauss-Newton step from the optimum using only their residuals,
   with a weak prior towards the baseline, so a recording that alone carries the
@@ -69,6 +71,10 @@ SOFT_STAGES = (3.0, 1.0)
 """Floor widening of the refinement stages, the true floors last."""
 STAGE_SIZE = (1.0, 0.25)
 """Search size of each stage, in grid spacings (the first reaches the neighbouring grid points)."""
+DESIGN_SIZE = 0.5
+"""Half-width of the design around the local searches' best, in grid spacings."""
+DESIGN_POINTS = {1: 7, 2: 5}
+"""Design points per axis by number of parameters (7 for one, a 5 x 5 grid for two)."""
 LOCAL_BUDGET = 14
 """Models evaluated at most by each refinement stage."""
 JAC_STEP_U = 0.05
@@ -377,10 +383,12 @@ def _fd(ev: Evaluator, effect: Effect, at: Evaluation) -> list[Evaluation]:
 def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     """Refine ``effect`` from its screening point (see the module doc).
 
-    After the local searches, a quadratic response surface is fitted by least squares
-    to the points they evaluated (it averages over chi^2's roughness); its vertex, when
-    it lies inside the searched region and fits about as well as the best point, is
-    the estimate (the smoothed minimum rather than the luckiest rough one)."""
+    After the local searches, a regular design (:data:`DESIGN_POINTS` per axis over
+    +-:data:`DESIGN_SIZE` grid spacings) is evaluated around their best point and a
+    quadratic response surface is fitted by least squares to every point within the
+    design (it averages over chi^2's roughness); its vertex, when it lies inside the
+    design and fits about as well as the best point, is the estimate (the smoothed
+    minimum rather than the luckiest rough one)."""
     base = ev.base
     lo, hi = _u_bounds(effect, base)
     zero = ev.base_eval.at(effect.baseline_values(base), _u_base(effect, base))
@@ -393,11 +401,21 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
         cur, pts = _local(ev, effect, cur, soft, size * spacing, 0.1 * size * spacing, LOCAL_BUDGET)
         seen += pts
         n_eval += len(pts)
-    radius = STAGE_SIZE[0] * spacing
-    surface = response_surface(seen, np.array(cur.u), radius)
+    # a regular design around the best point: chi^2 is plateau-like (a narrow minimum in a
+    # broad valley, measured: 4 at the truth, 40-120 within +-5 %), so the local searches stop
+    # on whichever plateau they meet; the quadratic through the design finds the valley's floor.
+    radius = DESIGN_SIZE * spacing
+    centre = np.array(cur.u)
+    axis = np.linspace(-radius, radius, DESIGN_POINTS[len(effect.params)])
+    design = [np.clip(centre + np.array(d), lo, hi) for d in itertools.product(axis, repeat=len(effect.params))]
+    pts = ev.evaluate([_request(effect, base, u) for u in design if not np.allclose(u, centre)])
+    seen += pts
+    n_eval += len(pts)
+    cur = min([cur, *pts], key=lambda x: x.total()[0])
+    surface = response_surface(seen, centre, radius)
     if surface is not None:
         _, vertex, rms = surface
-        if np.all(np.abs(vertex - np.array(cur.u)) <= radius) and np.all((vertex >= lo) & (vertex <= hi)):
+        if np.all(np.abs(vertex - centre) <= radius) and np.all((vertex >= lo) & (vertex <= hi)):
             at_vertex = ev.one(*_request(effect, base, vertex))
             n_eval += 1
             seen.append(at_vertex)
