@@ -37,6 +37,7 @@ from mgs_mj.diagnose.effects import CATALOGUE, by_id
 from mgs_mj.params import Params
 from mgs_mj.recording import atomic_write_text, write_recording
 from mgs_mj.reference import ReferenceSolverError
+from mgs_mj.simulate import SimulationError
 
 WEAK = ((1.1, 25.0), (1.25, 18.0), (1.0, 35.0))
 STRONG = ((1.25, 25.0), (1.5, 18.0), (1.5, 25.0), (2.0, 18.0))
@@ -148,8 +149,12 @@ def run_case(spec: dict, workers: int = 1) -> dict:
                       seed=1000 * spec["index"] + j, label=f"case {spec['index']} run {j}")
             try:
                 rec = make_recording(cond, params, integrator=integ, **kw)
-            except ReferenceSolverError as exc:  # the scipy reference gave up: make it with the fine step
-                print(f"  case {spec['index']} run {j}: reference failed ({exc}); using the fine step", flush=True)
+            except (ReferenceSolverError, SimulationError) as exc:
+                # the scipy reference gave up, or the default step failed its guards (rotor dry
+                # friction at 1.25 Hz / 18 deg breaks the 5 % audit): make it with the fine step
+                if integ == "fine":
+                    raise
+                print(f"  case {spec['index']} run {j}: {integ} failed ({exc}); using the fine step", flush=True)
                 integ = "fine"
                 rec = make_recording(cond, params, integrator=integ, **kw)
             used.append(integ)
