@@ -92,12 +92,12 @@ class _Problem:
         if n < 1:
             raise ValueError(f"duration_s={duration_s} is shorter than the bound's step {dt}")
         t = np.arange(n) * dt
-        fx, fy, _, wdz = excitation.inertial(t)
+        fx, fy, _, wdz = excitation.inertial(t, params)
         self.fx, self.fy, self.wdz = (np.ascontiguousarray(a, dtype=float) for a in (fx, fy, wdz))
         self.dt, self.duration_s = dt, n * dt
         self.mL, self.J = params.m_kg * params.L_m, params.J_w
         self.b_m, self.T_c = params.b_m_Nms, params.T_c_Nm
-        self.phi0 = rest_angle(excitation)
+        self.phi0 = rest_angle(excitation, params)
         self.evaluations = 0
 
     def power(self, b_e: float) -> float:

@@ -132,7 +132,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     params = _params(args)
     if args.microsteps is not None and args.microsteps < 1:
         raise ValueError(f"--microsteps must be a positive integer, got {args.microsteps}")
-    exc = BenchExcitation(args.freq, args.amp, params.arm_length_m, params.g_m_s2)
+    exc = BenchExcitation(args.freq, args.amp)
     stepper = Stepper(microsteps=args.microsteps) if args.microsteps else None
     out = args.out or Path("runs") / (f"bench-{args.freq:g}Hz-{args.amp:g}deg-{args.load:g}ohm-"
                                       f"{params.damping}")

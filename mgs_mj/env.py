@@ -158,7 +158,7 @@ class Physics(mujoco.Physics):
         self._S = L.initial_state(0.0)
         self.arm_load = _arm_load(m, d, float(ff_mass[0]) - float(m.dof_armature[self._arm[1]]), params.g_m_s2)
         self._mx = motor.initial_state()
-        self.rest_angle = rest_angle(BenchExcitation(0.0, 0.0, params.arm_length_m, params.g_m_s2))
+        self.rest_angle = rest_angle(BenchExcitation(0.0, 0.0), params)
         self._jlog = np.zeros((256, L.J_SIZE))
         self._table = np.zeros((2, T_SIZE))
         self._target = 0.0

@@ -21,6 +21,8 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from mgs_mj.params import Params
+
 
 @dataclasses.dataclass(frozen=True)
 class BenchExcitation:
@@ -29,16 +31,14 @@ class BenchExcitation:
     Attributes:
         freq_hz: drive frequency [Hz].
         amp_deg: drive amplitude [deg].
-        arm_length_m: pivot-to-weight-axis distance R [m].
-        g_m_s2: gravity [m/s^2].
+
+    The rig's geometry (arm length R, gravity g) is not part of the drive: it lives
+    in :class:`~mgs_mj.params.Params` (``arm_length_m``, ``g_m_s2``), the one place
+    the MJCF mount and the inertial load both read it from.
     """
 
     freq_hz: float
     amp_deg: float
-    arm_length_m: float = 0.5
-    g_m_s2: float = 9.81
-
-    kind = "benchtop"
 
     def arm(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arm angle [rad], rate [rad/s] and acceleration [rad/s^2] at t."""
@@ -47,9 +47,9 @@ class BenchExcitation:
         s, c = np.sin(w * np.asarray(t)), np.cos(w * np.asarray(t))
         return a * s, a * w * c, -a * w * w * s
 
-    def inertial(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
-        """(f_x, f_y, w_z, wd_z) at t (see :func:`swing_arm_inertial`)."""
-        return swing_arm_inertial(*self.arm(t), self.arm_length_m, self.g_m_s2)
+    def inertial(self, t: np.ndarray | float, rig: Params) -> tuple[np.ndarray, ...]:
+        """(f_x, f_y, w_z, wd_z) at t on the rig of ``rig`` (see :func:`swing_arm_inertial`)."""
+        return swing_arm_inertial(*self.arm(t), rig.arm_length_m, rig.g_m_s2)
 
 
 def swing_arm_inertial(th, thd, thdd, arm_length_m: float, g_m_s2: float) -> tuple[np.ndarray, ...]:
@@ -75,8 +75,6 @@ class ImuExcitation:
     acc: np.ndarray
     gyro: np.ndarray
 
-    kind = "imu"
-
     def __post_init__(self) -> None:
         t = np.asarray(self.t_s, float)
         object.__setattr__(self, "_fx", CubicSpline(t, np.asarray(self.acc)[:, 0]))
@@ -93,8 +91,9 @@ class ImuExcitation:
         """Housing rotation about z since the first sample, the integral of w_z [rad]."""
         return self._thz(np.asarray(t) + self.t_s[0])
 
-    def inertial(self, t: np.ndarray | float) -> tuple[np.ndarray, ...]:
-        """(f_x, f_y, w_z, wd_z) at t (t from the first sample)."""
+    def inertial(self, t: np.ndarray | float, rig: Params | None = None) -> tuple[np.ndarray, ...]:
+        """(f_x, f_y, w_z, wd_z) at t (t from the first sample); the table is the
+        housing's own motion, so the rig's geometry (``rig``) does not enter."""
         tt = np.asarray(t) + self.t_s[0]
         return self._fx(tt), self._fy(tt), self._wz(tt), self._wz(tt, 1)
 
@@ -102,15 +101,15 @@ class ImuExcitation:
 Excitation = BenchExcitation | ImuExcitation
 
 
-def rest_angle(excitation: Excitation) -> float:
+def rest_angle(excitation: Excitation, rig: Params) -> float:
     """The weight's start angle: at rest at the equilibrium of the initial specific
     force, phi0 = atan2(-f_y, -f_x) (-90 deg on the bench) [rad]."""
-    fx, fy, _, _ = excitation.inertial(0.0)
+    fx, fy, _, _ = excitation.inertial(0.0, rig)
     return math.atan2(-float(fy), -float(fx))
 
 
-def inertial_torque(excitation: Excitation, t: np.ndarray | float, phi: np.ndarray | float,
-                    m_kg: float, L_m: float, J_w: float) -> np.ndarray:
-    """Inertial torque on the weight about its axis, A of model-notes.md [N m]."""
-    fx, fy, _, wdz = excitation.inertial(t)
-    return m_kg * L_m * (fx * np.sin(phi) - fy * np.cos(phi)) - J_w * wdz
+def inertial_torque(excitation: Excitation, params: Params, t: np.ndarray | float,
+                    phi: np.ndarray | float) -> np.ndarray:
+    """Inertial torque on the weight of ``params`` about its axis, A of eq. (5) [N m]."""
+    fx, fy, _, wdz = excitation.inertial(t, params)
+    return params.m_kg * params.L_m * (fx * np.sin(phi) - fy * np.cos(phi)) - params.J_w * wdz

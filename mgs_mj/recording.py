@@ -59,6 +59,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .excitation import BenchExcitation, ImuExcitation
+    from .params import Params
 
 __all__ = [
     "FORMAT",
@@ -168,10 +169,11 @@ class BenchtopSpec:
             raise ValueError(f"BenchtopSpec.amp_deg must be < 180, got {self.amp_deg!r}")
 
     def to_excitation(self) -> BenchExcitation:
-        """The :class:`mgs_mj.excitation.BenchExcitation` this spec describes (g = 9.81 m/s^2)."""
+        """The :class:`mgs_mj.excitation.BenchExcitation` this spec describes (the arm
+        length is the rig's, see :meth:`Recording.rig`)."""
         from .excitation import BenchExcitation
 
-        return BenchExcitation(self.freq_hz, self.amp_deg, self.arm_length_m)
+        return BenchExcitation(self.freq_hz, self.amp_deg)
 
 
 def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
@@ -329,6 +331,14 @@ class Recording:
             return self.benchtop.to_excitation()
         assert self.imu is not None
         return self.imu.to_excitation()
+
+    def rig(self, params: Params) -> Params:
+        """``params`` on this recording's rig: a bench-top recording's arm length
+        replaces ``params.arm_length_m`` (the one place the simulation reads it from)."""
+        if self.excitation == "benchtop":
+            assert self.benchtop is not None
+            return params.replace(arm_length_m=self.benchtop.arm_length_m)
+        return params
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Recording):

@@ -162,17 +162,17 @@ class _Model:
         # large enough that an event function is never identically zero
         self.eps_A = 1e-12 * max(self.m_L * p.g_m_s2, self.T_c, self.T_D)
         self.excitation = excitation
-        self.inertial = self._make_inertial(excitation)
+        self.inertial = self._make_inertial(excitation, p)
         self.n_rhs = 0
         self._rhs_cache: dict[tuple[str, int], Any] = {}
 
     @staticmethod
-    def _make_inertial(exc: Any):
+    def _make_inertial(exc: Any, rig: Params):
         """(f_x, f_y, wd_z) at t as floats: closed form for the bench, else the object."""
         if type(exc) is BenchExcitation:
             w = 2 * math.pi * exc.freq_hz
             a = math.radians(exc.amp_deg)
-            r, g = exc.arm_length_m, exc.g_m_s2
+            r, g = rig.arm_length_m, rig.g_m_s2
             sin, cos = math.sin, math.cos
 
             def bench(t: float) -> tuple[float, float, float]:
@@ -181,7 +181,7 @@ class _Model:
                 return r * thdd + g * sin(th), r * thd * thd + g * cos(th), thdd
 
             for t in (0.0, 0.123, 1.7, 13.9):  # the fast path must be the same function
-                ref = exc.inertial(t)
+                ref = exc.inertial(t, rig)
                 got = bench(t)
                 if not all(math.isclose(got[i], float(ref[j]), rel_tol=1e-12, abs_tol=1e-12)
                            for i, j in ((0, 0), (1, 1), (2, 3))):
@@ -189,7 +189,7 @@ class _Model:
             return bench
 
         def generic(t: float) -> tuple[float, float, float]:
-            fx, fy, _, wdz = exc.inertial(t)
+            fx, fy, _, wdz = exc.inertial(t, rig)
             return float(fx), float(fy), float(wdz)
 
         return generic
@@ -340,7 +340,8 @@ def simulate_reference(params: Params, excitation, load_ohm: float, duration_s: 
 
     Args:
         params: model parameters.
-        excitation: anything with ``inertial(t) -> (f_x, f_y, w_z, wd_z)``.
+        excitation: anything with ``inertial(t, rig) -> (f_x, f_y, w_z, wd_z)``; the rig is
+            ``params`` (arm length and gravity).
         load_ohm: load resistance R_l [ohm].
         duration_s: simulated time [s].
         rtol: relative tolerance; absolute tolerances are ``rtol`` times a per-state scale.
@@ -380,7 +381,7 @@ def simulate_reference(params: Params, excitation, load_ohm: float, duration_s: 
 
     # start state: weight at rest in the middle of its window, spring relaxed, rotor at rest
     y = np.zeros(N_STATE)
-    y[I_PHI] = rest_angle(excitation) if phi0 is None else float(phi0)
+    y[I_PHI] = rest_angle(excitation, params) if phi0 is None else float(phi0)
     y[I_BETA] = float(beta0)
     y[I_TW] = float(beta0) - model.eta2 * float(alpha0)
     y[I_AL] = float(alpha0)

@@ -2,7 +2,7 @@
 
 ``write_run`` turns a :class:`~mgs_mj.simulate.Result` into the directory the other
 tools read (the recording through :mod:`mgs_mj.recording`, the only reader/writer of
-the format); ``excitation_of`` rebuilds the excitation of any recording.
+the format); ``Recording.to_excitation`` rebuilds the excitation of any recording.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from mgs_mj import plugin
-from mgs_mj.excitation import BenchExcitation, Excitation, ImuExcitation
+from mgs_mj.excitation import BenchExcitation
 from mgs_mj.recording import BenchtopSpec, ImuTable, Recording, read_recording
 from mgs_mj.simulate import Result
 
@@ -32,7 +32,8 @@ def to_recording(result: Result, label: str = "") -> Recording:
                   v_load_V=result.v_load, label=label or _label(result))
     if isinstance(exc, BenchExcitation):
         tr = result.trace
-        return Recording(excitation="benchtop", benchtop=BenchtopSpec(exc.freq_hz, exc.amp_deg, exc.arm_length_m),
+        return Recording(excitation="benchtop", benchtop=BenchtopSpec(exc.freq_hz, exc.amp_deg,
+                                                                            result.params.arm_length_m),
                          arm=(tr[:, plugin.TR_T], tr[:, plugin.TR_DRIVE]), **common)
     return Recording(excitation="imu", imu=ImuTable(exc.t_s - exc.t_s[0], exc.acc, exc.gyro), **common)
 
@@ -60,14 +61,6 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
         return write_recording_streamed(out_dir, to_recording(head), result.v_load, result.voltage_rate_hz,
                                         result.duration_s, extra)
     return write_recording(out_dir, to_recording(result), extra=extra)
-
-
-def excitation_of(rec: Recording, g_m_s2: float = 9.81) -> Excitation:
-    """The excitation a recording describes (bench sinusoid or IMU table)."""
-    if rec.excitation == "benchtop":
-        b = rec.benchtop
-        return BenchExcitation(b.freq_hz, b.amp_deg, b.arm_length_m, g_m_s2)
-    return ImuExcitation(rec.imu.t_s, rec.imu.acc, rec.imu.gyro)
 
 
 def load_run(path: str | Path) -> tuple[Recording, dict[str, Any] | None]:

@@ -106,7 +106,7 @@ class Result:
         """The summary.json content (issue 2's keys, plus context)."""
         exc = self.excitation
         ex = ({"kind": "benchtop", "freq_hz": exc.freq_hz, "amp_deg": exc.amp_deg,
-               "arm_length_m": exc.arm_length_m} if isinstance(exc, BenchExcitation)
+               "arm_length_m": self.params.arm_length_m} if isinstance(exc, BenchExcitation)
               else {"kind": "imu", "samples": int(len(exc.t_s))})
         return {
             "mean_power_W": self.mean_power_W,
@@ -175,10 +175,10 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
                                int(m.sensor(mdl.GYRO_SENSOR).adr[0]), tr_every, ff_mass, timestep)
     v_dt = 1.0 / voltage_rate_hz
     P = L.pack_params(params, load_ohm, rotor_substep, v_dt)
-    phi0 = rest_angle(excitation)
+    phi0 = rest_angle(excitation, params)
     S = L.initial_state(phi0)
     d.qpos[addr["weight"][0]] = phi0
-    drive = _Drive(excitation, stepper, timestep)
+    drive = _Drive(excitation, params, stepper, timestep)
 
     sink = sink if sink is not None else MemorySink()
     sink.add(np.zeros(1), np.zeros((0, TR_SIZE)))  # voltage sample 0: rotor at rest
@@ -331,8 +331,8 @@ def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
 class _Drive:
     """Per-step drive table: the drive joints' (q, v, a) and eq. (5)'s excitation."""
 
-    def __init__(self, excitation: Excitation, stepper: Stepper | None, dt: float):
-        self.exc, self.dt = excitation, dt
+    def __init__(self, excitation: Excitation, rig: Params, stepper: Stepper | None, dt: float):
+        self.exc, self.rig, self.dt = excitation, rig, dt
         self.stepper = stepper or Stepper(microsteps=None)
         if isinstance(excitation, BenchExcitation):
             _, thd0, _ = excitation.arm(0.0)
@@ -344,7 +344,8 @@ class _Drive:
         if isinstance(exc, BenchExcitation):
             arm = self.stepper.follow(k0 * dt, dt, n, exc.arm, self.state)
             out[:, :3] = arm
-            fx, fy, _, wdz = swing_arm_inertial(arm[:, 0], arm[:, 1], arm[:, 2], exc.arm_length_m, exc.g_m_s2)
+            fx, fy, _, wdz = swing_arm_inertial(arm[:, 0], arm[:, 1], arm[:, 2], self.rig.arm_length_m,
+                                               self.rig.g_m_s2)
             out[:, T_FX], out[:, T_FY], out[:, T_WDZ] = fx, fy, wdz
             return out
         t = (k0 + np.arange(n)) * dt

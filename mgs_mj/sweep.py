@@ -124,7 +124,7 @@ class RunSpec:
 
         ex = self.excitation
         if isinstance(ex, Bench):
-            return BenchExcitation(ex.freq_hz, ex.amp_deg, params.arm_length_m, params.g_m_s2)
+            return BenchExcitation(ex.freq_hz, ex.amp_deg)
         return ex.table.to_excitation()
 
     @property

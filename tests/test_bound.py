@@ -19,10 +19,10 @@ def _reference_power(exc, p: Params, b_e: float, duration: float) -> float:
     """Eq. (3) with b_m + b_e (no Coulomb) by DOP853; P = b_e phid^2 averaged."""
     def rhs(t, y):
         phi, w, _ = y
-        A = float(inertial_torque(exc, t, phi, p.m_kg, p.L_m, p.J_w))
+        A = float(inertial_torque(exc, p, t, phi))
         return [w, (A - (p.b_m_Nms + b_e) * w) / p.J_w, b_e * w * w]
 
-    sol = solve_ivp(rhs, (0, duration), [rest_angle(exc), 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-13)
+    sol = solve_ivp(rhs, (0, duration), [rest_angle(exc, p), 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-13)
     return sol.y[2, -1] / duration
 
 
@@ -58,7 +58,7 @@ def test_stuck_weight_harvests_nothing_only_with_coulomb():
     exc = BenchExcitation(0.8, 12.5)
     hyb = Params.nominal("hybrid")
     t = np.linspace(0, 10, 20001)
-    torque = inertial_torque(exc, t, rest_angle(exc), hyb.m_kg, hyb.L_m, hyb.J_w)
+    torque = inertial_torque(exc, hyb, t, rest_angle(exc, hyb))
     assert np.max(np.abs(torque)) < hyb.T_c_Nm  # stiction holds the weight at rest all along
     assert harvester_bound(exc, hyb, 10.0).power_W == 0.0
     assert harvester_bound(exc, Params.nominal("viscous"), 10.0).power_W > 0.0

@@ -3,6 +3,9 @@ import math
 import numpy as np
 
 from mgs_mj.excitation import BenchExcitation, ImuExcitation, inertial_torque, rest_angle
+from mgs_mj.params import Params
+
+RIG = Params.nominal()  # the 0.5-m arm, g = 9.81 m/s^2
 
 
 def test_bench_inertial_closed_form_matches_finite_differences():
@@ -21,15 +24,15 @@ def test_bench_inertial_closed_form_matches_finite_differences():
     th = e.arm(t)[0]
     x_h = np.stack([np.cos(th), np.sin(th)], axis=-1)   # tangential unit vector
     y_h = np.stack([-np.sin(th), np.cos(th)], axis=-1)  # toward the pivot
-    fx, fy, wz, wdz = e.inertial(t)
+    fx, fy, wz, wdz = e.inertial(t, RIG)
     np.testing.assert_allclose(np.sum(f_world * x_h, axis=1), fx, atol=1e-4)
     np.testing.assert_allclose(np.sum(f_world * y_h, axis=1), fy, atol=1e-4)
-    wz_p, wz_m = e.inertial(t + h)[2], e.inertial(t - h)[2]
+    wz_p, wz_m = e.inertial(t + h, RIG)[2], e.inertial(t - h, RIG)[2]
     np.testing.assert_allclose(wdz, (wz_p - wz_m) / (2 * h), atol=1e-5)
 
 
 def test_rest_angle_hangs_down_on_the_bench():
-    assert math.isclose(rest_angle(BenchExcitation(1.1, 25.0)), -math.pi / 2)
+    assert math.isclose(rest_angle(BenchExcitation(1.1, 25.0), RIG), -math.pi / 2)
 
 
 def test_imu_spline_reproduces_samples_and_heading():
@@ -46,4 +49,4 @@ def test_imu_spline_reproduces_samples_and_heading():
 def test_inertial_torque_restores_toward_rest():
     e = BenchExcitation(1.0, 1e-9)  # essentially at rest
     for d in (0.1, -0.1):
-        assert -d * inertial_torque(e, 0.0, -math.pi / 2 + d, 4e-3, 6.6e-3, 4.3e-7) > 0
+        assert -d * inertial_torque(e, RIG.replace(m_kg=4e-3, L_m=6.6e-3), 0.0, -math.pi / 2 + d) > 0

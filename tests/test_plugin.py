@@ -16,7 +16,7 @@ def _check_inertial_load(exc, p, duration):
     t, phi, phid = tr[:, pl.TR_T], tr[:, pl.TR_PHI], tr[:, pl.TR_PHID]
     # semi-implicit Euler: phid[k+1] = phid[k] + dt * phidd(t_k, phi_k)
     phidd = np.diff(phid) / np.diff(t)
-    A = inertial_torque(exc, t[:-1], phi[:-1], p.m_kg, p.L_m, p.J_w)
+    A = inertial_torque(exc, p, t[:-1], phi[:-1])
     assert np.ptp(phi) > 0.5  # the weight really swings
     # to the armature coupling (weight reaction / 100 kg m^2 armature): ~1e-5 of the load
     np.testing.assert_allclose(p.J_w * phidd, A, atol=5e-5 * np.max(np.abs(A)))

@@ -31,8 +31,8 @@ class Generic:
     def __init__(self, exc):
         self.exc = exc
 
-    def inertial(self, t):
-        return self.exc.inertial(t)
+    def inertial(self, t, rig):
+        return self.exc.inertial(t, rig)
 
 
 @pytest.fixture(scope="module")

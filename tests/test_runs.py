@@ -11,7 +11,7 @@ import pytest
 
 from mgs_mj.excitation import BenchExcitation
 from mgs_mj.recording import RecordingError, read_recording
-from mgs_mj.runs import excitation_of, load_run, simulated_imu, to_recording, write_run
+from mgs_mj.runs import load_run, simulated_imu, to_recording, write_run
 from mgs_mj.simulate import run
 
 
@@ -25,7 +25,7 @@ def test_write_and_load_round_trip(tmp_path, short_run):
     rec, summary = load_run(out)
     np.testing.assert_allclose(rec.v_load_V, short_run.v_load, rtol=1e-8, atol=1e-12)
     assert summary["n_jumps"] == short_run.n_jumps
-    assert excitation_of(rec) == short_run.excitation
+    assert rec.to_excitation() == short_run.excitation
     with np.load(out / "trace.npz") as z:
         assert z["trace"].shape == short_run.trace.shape
 

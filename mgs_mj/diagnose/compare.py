@@ -136,7 +136,8 @@ def simulate_record(spec: RecordSpec, model: Model, steps: tuple[float, float] =
         substep = min(substep, tau / 1.5)
     if spec.kind == "benchtop":
         b = spec.benchtop
-        exc = BenchExcitation(b.freq_hz, b.amp_deg, b.arm_length_m, params.g_m_s2)
+        exc = BenchExcitation(b.freq_hz, b.amp_deg)
+        params = params.replace(arm_length_m=b.arm_length_m)  # the recording's rig
         duration = spec.duration_s
     else:
         exc = axis_table(spec.imu, model.imu_offset_m).to_excitation()

@@ -91,8 +91,10 @@ def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
     """Noise-free load voltage at rate_hz from t = 0 [V]."""
     from mgs_mj.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP, run
 
-    exc = (BenchExcitation(cond.freq_hz, cond.amp_deg, cond.arm_length_m, params.g_m_s2)
-           if cond.kind == "benchtop" else table.to_excitation())
+    if cond.kind == "benchtop":
+        exc, params = BenchExcitation(cond.freq_hz, cond.amp_deg), params.replace(arm_length_m=cond.arm_length_m)
+    else:
+        exc = table.to_excitation()
     n = int(round(cond.duration_s * rate_hz)) + 1
     if integrator == "reference":
         from mgs_mj.reference import simulate_reference
