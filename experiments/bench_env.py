@@ -3,8 +3,8 @@
     python experiments/bench_env.py
 
 Times, in one process on one core and after a warm-up, a 40-s episode at
-1.25 Hz / 25 deg / 1200 ohm: (a) ``mgs_mj.simulate.run`` driving the exact sinusoid,
-(b) the same excitation through ``mgs_mj.env`` as a plain dm_env loop
+1.25 Hz / 25 deg / 1200 ohm: (a) ``mgs_mj.sim.simulate.run`` driving the exact sinusoid,
+(b) the same excitation through ``mgs_mj.control.env`` as a plain dm_env loop
 (``ts = env.step(policy(ts))`` until ``ts.last()``) with the sinusoid-tracking drive
 of ``controller_tracking.py`` as the policy (policy, stepper-motor model,
 observations, dm_env bookkeeping all included). The two are interleaved so both see
@@ -30,9 +30,9 @@ def main(argv: list[str] | None = None) -> int:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
-    from mgs_mj import env as mgs_env
-    from mgs_mj.excitation import BenchExcitation
-    from mgs_mj.simulate import run
+    from mgs_mj.control import env as mgs_env
+    from mgs_mj.motion.excitation import BenchExcitation
+    from mgs_mj.sim.simulate import run
 
     freq, amp, load_ohm = 1.25, 25.0, 1200.0
     options = {"time_limit": args.duration, "random": 0}

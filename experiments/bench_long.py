@@ -1,8 +1,8 @@
 """Long IMU runs in bounded memory: wall time and peak memory from 1 minute to 1 hour.
 
 Each duration runs in a fresh process (so its peak resident memory is its own) on a
-synthetic fast-walk wrist table (mgs_mj.human), streaming voltage and trace to disk
-with :class:`mgs_mj.simulate.DiskSink`. Prints wall time, realtime factor and peak
+synthetic fast-walk wrist table (mgs_mj.motion.human), streaming voltage and trace to disk
+with :class:`mgs_mj.sim.simulate.DiskSink`. Prints wall time, realtime factor and peak
 memory per run and the growth ratios: wall time should grow linearly with simulated
 time, memory should stay flat. Targets (issue 7): the 1-hour run under 1 GiB and at
 least 60x faster than real time.
@@ -19,8 +19,8 @@ import sys
 
 CHILD = r"""
 import json, sys, tempfile, time
-from mgs_mj.human import treadmill
-from mgs_mj.simulate import DiskSink, peak_memory_mib, run
+from mgs_mj.motion.human import treadmill
+from mgs_mj.sim.simulate import DiskSink, peak_memory_mib, run
 dur = float(sys.argv[1])
 _, table = treadmill("fast_walk", 3, "wrist", duration_s=dur + 1.0)
 exc = table.to_excitation()

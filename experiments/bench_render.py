@@ -17,17 +17,17 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mgs_mj.excitation import BenchExcitation
-from mgs_mj.render import RunRenderer, RunTrace, bind_gl, gl_backend, render_run_video
-from mgs_mj.runs import write_run
-from mgs_mj.simulate import run
+from mgs_mj.io.runs import write_run
+from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.sim.simulate import run
+from mgs_mj.viz.render import RunRenderer, RunTrace, bind_gl, gl_backend, render_run_video
 
 W, H = 640, 480
 
 
 def baseline_ms(trace: RunTrace, frames: int) -> float:
     """ms per frame of a bare default mujoco.Renderer of the overview camera, arm moving."""
-    from mgs_mj.model import load_model
+    from mgs_mj.sim.model import load_model
 
     m = load_model("benchtop", trace.params, 5e-4)
     d = mujoco.MjData(m)

@@ -98,7 +98,7 @@ def rewound(params):
 def compare(params, freq_hz: float, amp_deg: float, duration_s: float, fixed_ohm, start_ohm: float = 1200.0,
             seed: int = 0) -> dict:
     """Fixed loads and the load controller on one excitation; rollouts keyed by label."""
-    from mgs_mj import env as mgs_env
+    from mgs_mj.control import env as mgs_env
 
     env = mgs_env.load(params=params, time_limit=duration_s, random=seed)
     runs = {}
@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
         for ax in axes[:, col]:
             ax.grid(alpha=0.3, which="both")
             ax.legend(fontsize=8, loc="upper left")
-    fig.suptitle(f"Perturb-and-observe load control through mgs_mj.env ({args.freq:g} Hz / {args.amp:g} deg)")
+    fig.suptitle(f"Perturb-and-observe load control through mgs_mj.control.env ({args.freq:g} Hz / {args.amp:g} deg)")
     fig.tight_layout()
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "controller_load_mppt.png"

@@ -1,4 +1,4 @@
-"""Sinusoid-tracking drive: the stepper follows amp sin(2 pi f t) through mgs_mj.env.
+"""Sinusoid-tracking drive: the stepper follows amp sin(2 pi f t) through mgs_mj.control.env.
 
     python experiments/controller_tracking.py [--freq 1.1] [--amp 25] [--duration 20]
                                               [--aggressive-freq 2.5] [--out out/experiments]
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from mgs_mj import env as mgs_env
+    from mgs_mj.control import env as mgs_env
 
     runs = {}
     for label, freq in (("rig", args.freq), ("over-aggressive", args.aggressive_freq)):

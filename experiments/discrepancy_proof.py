@@ -7,7 +7,7 @@ with measurement errors (5-20 mV white voltage noise, a gain error of up to 2 % 
 half the cases, 20 or 25 kHz sampling), written as mgs-recording/1 directories and
 diagnosed without being told anything. Some recordings are made by another
 integrator: a 4x finer step, or the independent scipy reference
-(:mod:`mgs_mj.reference`, paper model, bench only), with or without an effect.
+(:mod:`mgs_mj.sim.reference`, paper model, bench only), with or without an effect.
 Case 0 is the paper's own story: a viscous-only baseline against data with Coulomb
 friction on the weight (hybrid damping, T_c = 7.5e-5 N m).
 
@@ -34,10 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from mgs_mj.diagnose.effects import CATALOGUE, by_id
+from mgs_mj.io.recording import atomic_write_text, write_recording
 from mgs_mj.params import Params
-from mgs_mj.recording import atomic_write_text, write_recording
-from mgs_mj.reference import ReferenceSolverError
-from mgs_mj.simulate import SimulationError
+from mgs_mj.sim.reference import ReferenceSolverError
+from mgs_mj.sim.simulate import SimulationError
 
 WEAK = ((1.1, 25.0), (1.25, 18.0), (1.0, 35.0))
 STRONG = ((1.25, 25.0), (1.5, 18.0), (1.5, 25.0), (2.0, 18.0))

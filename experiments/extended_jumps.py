@@ -21,9 +21,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mgs_mj.excitation import BenchExcitation  # noqa: E402
-from mgs_mj.mechanism import layout as L  # noqa: E402
-from mgs_mj.simulate import run  # noqa: E402
+from mgs_mj.motion.excitation import BenchExcitation  # noqa: E402
+from mgs_mj.physics import layout as L  # noqa: E402
+from mgs_mj.sim.simulate import run  # noqa: E402
 
 SETTINGS = [(1.25, 25.0), (1.5, 30.0), (1.75, 30.0), (2.0, 35.0), (2.5, 40.0)]
 

@@ -16,8 +16,8 @@ def _numba_cache_dir() -> str:
     """
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for path in sorted([*here.glob("mechanism/*.py"), here / "plugin.py", here / "stepper.py",
-                        here / "env.py", here / "stepper_motor.py"]):
+    compiled = ("physics", "sim", "motion", "control")  # every package with njit code
+    for path in sorted(p for pkg in compiled for p in here.glob(f"{pkg}/*.py")):
         digest.update(path.read_bytes())
     root = os.environ.get("MGS_MJ_CACHE", str(Path.home() / ".cache" / "mgs-mj"))
     return str(Path(root) / f"numba-{digest.hexdigest()[:16]}")

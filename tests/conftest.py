@@ -2,8 +2,8 @@
 
 import pytest
 
-from mgs_mj.excitation import BenchExcitation
-from mgs_mj.simulate import run
+from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.sim.simulate import run
 
 
 @pytest.fixture(scope="session")

@@ -35,8 +35,8 @@ from mgs_mj.diagnose.fit import (
     select,
 )
 from mgs_mj.diagnose.inputs import Rejected, load_recordings
+from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
-from mgs_mj.recording import Recording
 
 __all__ = ["Diagnosis", "diagnose", "baseline_params"]
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from mgs_mj.diagnose.effects import Model, axis_table
 from mgs_mj.diagnose.features import Feature, VoltageFeatures, voltage_features
-from mgs_mj.recording import BenchtopSpec, ImuTable, Recording
+from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
 
 FLOORS = {  # feature name or family -> (relative, absolute) model-error floor
     "count": (0.03, 1.0),
@@ -124,8 +124,8 @@ at the 1 kHz peak); above it the rotor sub-step is kept below tau / 1.5 (RK4 sta
 def simulate_record(spec: RecordSpec, model: Model, steps: tuple[float, float] = ACCURATE) -> np.ndarray:
     """The noise-free load voltage [V] of ``model`` under the recording's excitation and load,
     sampled at the recording's rate from t = 0, with (rigid-body step, rotor sub-step) ``steps`` [s]."""
-    from mgs_mj.excitation import BenchExcitation
-    from mgs_mj.simulate import run
+    from mgs_mj.motion.excitation import BenchExcitation
+    from mgs_mj.sim.simulate import run
 
     params = model.params
     timestep, substep = steps

@@ -24,8 +24,8 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from mgs_mj.io.recording import ImuTable
 from mgs_mj.params import Params
-from mgs_mj.recording import ImuTable
 
 LEVELS = ("excitation", "waveform", "both")
 """Where an effect acts: on how fast the spring winds (pulse timing), on the release

@@ -88,7 +88,7 @@ PRIOR_WEIGHT = 1.0
 
 
 def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float, float]) -> dict[str, Feature] | None:
-    from mgs_mj.simulate import SimulationError
+    from mgs_mj.sim.simulate import SimulationError
 
     try:
         return sim_features(spec, simulate_record(spec, model, steps)).table()

@@ -1,7 +1,7 @@
 """Load the recordings of a diagnosis and cross-check their metadata.
 
-A recording that breaks mgs-recording/1 fails in :func:`mgs_mj.recording.read_recording`
-with a :class:`~mgs_mj.recording.RecordingError` naming the file and field (duration
+A recording that breaks mgs-recording/1 fails in :func:`mgs_mj.io.recording.read_recording`
+with a :class:`~mgs_mj.io.recording.RecordingError` naming the file and field (duration
 vs data included). Recordings that are valid alone but contradict each other or
 their own data are *rejected* here, with the reason, instead of being used:
 
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mgs_mj.recording import Recording, read_recording
+from mgs_mj.io.recording import Recording, read_recording
 
 ARM_TOL = 0.1
 """Largest rms deviation of arm.csv from the commanded sinusoid, relative to its amplitude."""

@@ -6,14 +6,14 @@ load, length) or a synthetic arm-swing IMU table (a pendulum of radius
 :func:`make_recording` simulates it with the given parameters, optionally
 
 * with another integrator: ``"fine"`` (4x finer rigid-body and rotor steps) or
-  ``"reference"`` (the independent scipy integrator :mod:`mgs_mj.reference`, paper
+  ``"reference"`` (the independent scipy integrator :mod:`mgs_mj.sim.reference`, paper
   model only, bench only);
 * with the IMU at an in-plane offset from the weight's axis (the recorded table is
   what the offset IMU reads; the voltage is that of the true, axis excitation);
 * with measurement errors: white voltage noise [V] and a voltage gain error;
 * at another voltage sample rate,
 
-and returns an mgs-recording/1 :class:`~mgs_mj.recording.Recording`.
+and returns an mgs-recording/1 :class:`~mgs_mj.io.recording.Recording`.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import math
 import numpy as np
 
 from mgs_mj.diagnose.effects import offset_table
-from mgs_mj.excitation import BenchExcitation
+from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
+from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params
-from mgs_mj.recording import BenchtopSpec, ImuTable, Recording
 
 INTEGRATORS = ("default", "fine", "reference")
 
@@ -89,7 +89,7 @@ def arm_swing_table(cond: Condition, g_m_s2: float = 9.81) -> ImuTable:
 def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
              table: ImuTable | None) -> np.ndarray:
     """Noise-free load voltage at rate_hz from t = 0 [V]."""
-    from mgs_mj.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP, run
+    from mgs_mj.sim.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP, run
 
     if cond.kind == "benchtop":
         exc, params = BenchExcitation(cond.freq_hz, cond.amp_deg), params.replace(arm_length_m=cond.arm_length_m)
@@ -97,7 +97,7 @@ def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
         exc = table.to_excitation()
     n = int(round(cond.duration_s * rate_hz)) + 1
     if integrator == "reference":
-        from mgs_mj.reference import simulate_reference
+        from mgs_mj.sim.reference import simulate_reference
 
         if cond.kind != "benchtop":
             raise ValueError("the reference integrator is used for bench-top conditions only")

@@ -1,0 +1,219 @@
+"""``mgs-mj``: the command line. Thin: parses, calls the package, prints; no physics.
+
+Bad input (a non-positive load, an unknown or non-finite parameter, a malformed
+recording) ends with a one-line ``mgs-mj: error: ...`` and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from mgs_mj.progress import Progress
+
+EXIT_USAGE = 2
+
+SUBCOMMAND_MODULES = ("mgs_mj.studies.sweep", "mgs_mj.viz.render", "mgs_mj.viz.report", "mgs_mj.diagnose.cli")
+"""Modules that add sub-commands: each has ``add_cli(subparsers)``, which adds its
+parsers with ``set_defaults(func=handler)``; ``handler(args) -> int``. They keep
+heavy imports inside their handlers so ``mgs-mj --help`` stays fast."""
+
+
+def _positive(name: str) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text}")
+        return v
+    return parse
+
+
+def _add_model_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--load", type=_positive("--load"), default=1200.0, help="load resistance R_l [ohm] (1200)")
+    p.add_argument("--damping", choices=("hybrid", "viscous"), default="hybrid",
+                   help="weight bearing losses of eq. (5): hybrid viscous+Coulomb (default) or viscous-only")
+    p.add_argument("--params", type=Path, help="JSON file overriding any subset of the parameters")
+    p.add_argument("--timestep", type=_positive("--timestep"), default=5e-4, help="rigid-body step [s] (5e-4)")
+    p.add_argument("--out", type=Path, help="output run directory")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--report", action="store_true", help="write report.html into the run directory")
+    p.add_argument("--video", type=Path, metavar="FILE", help="also render the run to FILE (.mp4 or .gif)")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``mgs-mj: error: ...``, exit 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        print(f"mgs-mj: error: {message}", file=sys.stderr)
+        sys.exit(EXIT_USAGE)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    ap = _Parser(prog="mgs-mj", description="MuJoCo testbench for the Kinetron MGS.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    b = sub.add_parser("bench", help="virtual bench-top swing-arm run")
+    b.add_argument("--freq", type=_positive("--freq"), default=1.1, help="drive frequency [Hz] (1.1)")
+    b.add_argument("--amp", type=_positive("--amp"), default=25.0, help="drive amplitude [deg] (25)")
+    b.add_argument("--duration", type=_positive("--duration"), default=40.0, help="simulated time [s] (40)")
+    b.add_argument("--microsteps", type=int, default=None,
+                   help="model the stepper with this many microsteps per full step (default: exact sinusoid)")
+    _add_model_args(b)
+
+    i = sub.add_parser("imu", help="IMU-driven (human motion) run")
+    i.add_argument("source", type=Path, help="imu.csv or an mgs-recording/1 directory")
+    i.add_argument("--duration", type=_positive("--duration"), default=None,
+                   help="simulated time [s] (default: the whole table)")
+    _add_model_args(i)
+
+    s = sub.add_parser("bench-speed", help="speed benchmark: realtime factor and speed-up over the reference")
+    s.add_argument("--duration", type=_positive("--duration"), default=40.0)
+    s.add_argument("--skip-reference", action="store_true", help="do not time the scipy reference")
+    for name, cmd in (("bench", _cmd_bench), ("imu", _cmd_imu), ("bench-speed", _cmd_bench_speed)):
+        sub.choices[name].set_defaults(func=cmd)
+    for module in SUBCOMMAND_MODULES:
+        importlib.import_module(module).add_cli(sub)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mgs-mj`` console script."""
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    from mgs_mj.io.recording import RecordingError
+    from mgs_mj.params import ParamsError
+
+    try:
+        return args.func(args)
+    except (ParamsError, RecordingError, FileNotFoundError, ValueError) as exc:
+        print(f"mgs-mj: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("mgs-mj: interrupted", file=sys.stderr)
+        return 130
+
+
+def _params(args: argparse.Namespace):
+    from mgs_mj.params import Params
+
+    if args.params is not None:
+        return Params.from_file(args.params, damping=args.damping)
+    return Params.nominal(args.damping)
+
+
+def _progress(args: argparse.Namespace, what: str) -> Progress:
+    """The progress reporter of a command (silent with ``--quiet``)."""
+    return Progress(what, enabled=not getattr(args, "quiet", False))
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from mgs_mj.motion.excitation import BenchExcitation
+    from mgs_mj.motion.stepper import Stepper
+    from mgs_mj.sim.simulate import run
+
+    params = _params(args)
+    if args.microsteps is not None and args.microsteps < 1:
+        raise ValueError(f"--microsteps must be a positive integer, got {args.microsteps}")
+    exc = BenchExcitation(args.freq, args.amp)
+    stepper = Stepper(microsteps=args.microsteps) if args.microsteps else None
+    out = args.out or Path("runs") / (f"bench-{args.freq:g}Hz-{args.amp:g}deg-{args.load:g}ohm-"
+                                      f"{params.damping}")
+    return _run_and_write(lambda **kw: run(exc, params, args.load, args.duration, timestep=args.timestep,
+                                           stepper=stepper, progress=_progress(args, "bench"), **kw),
+                          out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg", long=args.duration > LONG_RUN_S)
+
+
+def _cmd_imu(args: argparse.Namespace) -> int:
+    from mgs_mj.io.recording import read_imu_csv, read_recording
+    from mgs_mj.sim.simulate import run
+
+    params = _params(args)
+    src = args.source
+    if src.is_dir():
+        rec = read_recording(src)
+        if rec.imu is None:
+            raise ValueError(f"{src}: recording excitation is {rec.excitation!r}, not 'imu'")
+        table = rec.imu
+    else:
+        table = read_imu_csv(src)
+    exc = table.to_excitation()
+    duration = args.duration or exc.duration_s
+    out = args.out or Path("runs") / f"imu-{src.stem or src.name}-{args.load:g}ohm-{params.damping}"
+    return _run_and_write(lambda **kw: run(exc, params, args.load, duration, timestep=args.timestep,
+                                           progress=_progress(args, "imu"), **kw), out, args, f"imu {src}",
+                          long=duration > LONG_RUN_S)
+
+
+LONG_RUN_S = 600.0
+"""Runs longer than this [s] stream voltage and trace to disk (flat memory) and trace at 100 Hz."""
+
+
+def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str, long: bool = False) -> int:
+    """Run; write the run directory (the partial one, marked failed, if a guard trips)."""
+    import shutil
+    import tempfile
+
+    from mgs_mj.io.runs import write_run
+    from mgs_mj.sim.simulate import DiskSink, SimulationError
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.sink-")) if long else None
+    try:
+        kw = {"sink": DiskSink(scratch), "trace_rate_hz": 100.0} if long else {}
+        try:
+            result = simulate(**kw)
+        except SimulationError as exc:
+            write_run(exc.partial, out, {"status": "failed", "error": str(exc)})
+            print(f"mgs-mj: error: {exc}", file=sys.stderr)
+            print(f"mgs-mj: the run up to t={exc.partial.duration_s:g} s is in {out}/", file=sys.stderr)
+            return 1
+        write_run(result, out, {"status": "complete"})
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+    print(format_summary(result, what))
+    print(f"  wrote           {out}/ (mgs-recording/1 + summary.json)")
+    if args.video is not None:
+        from mgs_mj.viz.render import render_run_video
+
+        info = render_run_video(out, args.video)
+        print(f"  video           {info.path} ({info.n_frames} frames)")
+    if args.report:
+        from mgs_mj.viz.report import write_report
+
+        page = write_report(out)
+        print(f"  report          {page}")
+    return 0
+
+
+def format_summary(result, what: str) -> str:
+    """The short human summary printed after a run."""
+    a = result.audit
+    mj = result.mean_jump_energy_J
+    jumps = (f"{result.n_jumps} ({int(result.jumps[:, 5].sum())} extended), mean {mj * 1e6:.1f} uJ to the load"
+             if result.n_jumps else "none")
+    return "\n".join([
+        f"mgs-mj {what}, {result.load_ohm:g} ohm, {result.params.damping}, {result.duration_s:g} s",
+        f"  mean power      {result.mean_power_W * 1e6:.3f} uW",
+        f"  spring jumps    {jumps}",
+        f"  energy audit    work in {a['work_in_J'] * 1e3:.3f} mJ = load {a['load_J'] * 1e3:.3f} + coil "
+        f"{a['coil_J'] * 1e3:.3f} + mech. losses {a['mechanical_losses_J'] * 1e3:.3f} + stored "
+        f"{a['stored_change_J'] * 1e3:.3f} mJ (closure {a['closure_rel'] * 100:.3f} %)",
+        f"  speed           {result.duration_s:g} s simulated in {result.wall_s:.2f} s "
+        f"({result.realtime_factor:.0f}x real time)",
+    ])
+
+
+def _cmd_bench_speed(args: argparse.Namespace) -> int:
+    from mgs_mj.sim.benchmark import bench_speed
+
+    bench_speed(args.duration, with_reference=not args.skip_reference)
+    return 0

@@ -1,0 +1,435 @@
+"""The bench-top testbench as a dm_control environment, with a controller in the loop.
+
+``load(**options)`` returns a :class:`dm_control.rl.control.Environment` (the
+``dm_env`` API) over the swing-arm rig, as ``dm_control.suite.load`` does: a
+:class:`Physics` subclass with named getters and a :class:`HarvestTask`. The
+mechanism is the testbench's own: each control step runs the physics steps in the
+testbench's compiled loop :func:`mgs_mj.sim.coupling.run_steps` (MuJoCo's C ``mj_step``
+with the hook between steps: rectifier, spring, rotor sub-steps, jump log, energy
+audit), as :func:`mgs_mj.sim.simulate.run` does, step for step. The only difference is
+the drive: the arm follows the shaft of a :class:`~mgs_mj.control.stepper_motor.StepperMotor`
+(driver limits, microsteps, pull-out torque, missed steps) commanded by the agent,
+instead of the exact sinusoid.
+
+Action: one float64 vector of shape (2,). Out-of-bounds values are clipped to the
+bounds; a non-finite value or a wrong shape raises ``ValueError`` naming it.
+
+| idx | name       | unit | min (default)           | max (default)           | meaning                          |
+|-----|------------|------|-------------------------|-------------------------|----------------------------------|
+| 0   | arm_target | rad  | -arm_limit (-60 deg)    | arm_limit (60 deg)      | stepper target at the step's end |
+| 1   | load_ohm   | ohm  | load_range_ohm[0] (100) | load_range_ohm[1] (2e4) | load resistance R_l for the step |
+
+The driver moves toward ``arm_target`` over the control step within its rate and
+acceleration limits (:mod:`mgs_mj.control.stepper_motor`); the load holds for the step.
+
+Observations: a dict (in this order) of float64 arrays, views of one array made afresh
+each step (nothing is shared with the simulation or with another step's):
+
+| name             | shape | unit  | range            | meaning                                                  |
+|------------------|-------|-------|------------------|----------------------------------------------------------|
+| arm_angle        | (1,)  | rad   | (-inf, inf)      | swing arm from hanging straight down (joint arm_pivot)   |
+| arm_rate         | (1,)  | rad/s | (-inf, inf)      | its rate                                                 |
+| housing_acc      | (3,)  | m/s^2 | (-inf, inf)      | specific force incl. gravity, housing frame (site imu)   |
+| housing_gyro     | (3,)  | rad/s | (-inf, inf)      | raw gyro, housing frame (site imu)                       |
+| weight_angle     | (1,)  | rad   | (-inf, inf)      | oscillating weight in the housing (joint weight_hinge)   |
+| weight_rate      | (1,)  | rad/s | (-inf, inf)      | its rate                                                 |
+| rectifier_edge   | (1,)  | -     | -1, 0, +1        | ratchet the weight is against (0: inside the window)     |
+| backlash_offset  | (1,)  | rad   | [-D/2, D/2]      | weight angle minus the backlash window's centre          |
+| spring_wind      | (1,)  | rad   | (-inf, inf)      | spring deflection beta - eta2 alpha (moment = k x this)  |
+| rotor_speed      | (1,)  | rad/s | (-inf, inf)      | generator rotor rate alphad                              |
+| load_voltage     | (1,)  | V     | (-inf, inf)      | voltage across R_l now                                   |
+| harvested_energy | (1,)  | J     | [0, inf)         | energy delivered to the load since the episode began     |
+| jumps            | (1,)  | -     | 0, 1, 2, ...     | completed spring jumps since the episode began           |
+| motor_command    | (1,)  | rad   | (-inf, inf)      | driver's commanded (field) angle, microstep-quantised    |
+| missed_steps     | (1,)  | -     | 0, 4, 8, ...     | full steps the motor has missed (4 per tooth pitch)      |
+
+The IMU values are MuJoCo's sensors of the last physics step (computed before its
+integration, as in the testbench trace). A missed step shows twice: in
+``missed_steps``, and, once the motor has settled, as ``arm_angle`` off
+``motor_command`` by a whole number of tooth pitches (7.2 deg) plus the small lag
+the arm's load needs.
+
+Reward: energy delivered to the load during the control step [J].
+
+Starting state: the arm hangs at rest at 0 with the motor's field there; the weight
+is at rest at its equilibrium (-90 deg) plus a uniform offset within
++-``weight_jitter_deg`` drawn from the task's ``random`` (the only random element), in
+the middle of the backlash window; the spring is relaxed and the rotor at rest in a
+detent well.
+
+Episode end: after ``time_limit`` seconds (no other termination; discount 1). A
+divergent state raises :class:`dm_control.rl.control.PhysicsError`.
+
+Timesteps: the physics runs at ``physics_timestep`` (the testbench's 5e-4 s, rotor
+sub-stepped inside the hook at ``rotor_substep``); the agent acts every
+``control_timestep`` (0.01 s; a whole number of physics steps).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from typing import Any
+
+import mujoco as mj
+import numpy as np
+from numba import njit
+
+from mgs_mj.control.stepper_motor import X_MISSED, X_THD, ArmLoad, StepperMotor
+from mgs_mj.motion.excitation import BenchExcitation, rest_angle, swing_arm_inertial
+from mgs_mj.params import Params
+from mgs_mj.physics import layout as L
+from mgs_mj.physics.generator import load_voltage as _load_voltage
+from mgs_mj.sim import model as mdl
+from mgs_mj.sim.coupling import (
+    I_K,
+    I_NTR,
+    I_TREVERY,
+    T_FX,
+    T_FY,
+    T_SIZE,
+    T_WDZ,
+    TR_SIZE,
+    coupling_arrays,
+    disableflags_view,
+    mj_step_c,
+    run_steps,
+)
+from mgs_mj.sim.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP, energy_audit, guard_message, joint_addresses
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before dm_control: headless, no glfw warning
+
+from dm_control import mujoco  # noqa: E402
+from dm_control.mujoco import wrapper  # noqa: E402
+from dm_control.rl import control  # noqa: E402
+from dm_control.suite import base  # noqa: E402
+from dm_env import specs  # noqa: E402
+
+DEFAULT_TIME_LIMIT = 40.0
+DEFAULT_CONTROL_TIMESTEP = 0.01
+DEFAULT_ARM_LIMIT_DEG = 60.0
+DEFAULT_LOAD_RANGE_OHM = (100.0, 20_000.0)
+DEFAULT_WEIGHT_JITTER_DEG = 5.0
+RESET_LOAD_OHM = 1200.0  # R_l until the first action sets it (no energy flows before then)
+
+# (name, size): the order of the observation dict (the table above gives the units)
+OBSERVATIONS = (("arm_angle", 1), ("arm_rate", 1), ("housing_acc", 3), ("housing_gyro", 3),
+                ("weight_angle", 1), ("weight_rate", 1), ("rectifier_edge", 1), ("backlash_offset", 1),
+                ("spring_wind", 1), ("rotor_speed", 1), ("load_voltage", 1), ("harvested_energy", 1),
+                ("jumps", 1), ("motor_command", 1), ("missed_steps", 1))
+ACTIONS = ("arm_target", "load_ohm")
+_ENDS = np.cumsum([size for _, size in OBSERVATIONS])
+OBS_SLICES = {name: slice(int(end) - size, int(end)) for (name, size), end in zip(OBSERVATIONS, _ENDS, strict=True)}
+OBS_SIZE = int(_ENDS[-1])
+_OBS_ITEMS = tuple(OBS_SLICES.items())
+# _observe's index array: qpos/dof of the arm and the weight, sensordata of acc and gyro
+_IX_AQ, _IX_AV, _IX_WQ, _IX_WV, _IX_ACC, _IX_GYRO = range(6)
+
+
+class Physics(mujoco.Physics):
+    """The bench-top rig (models/benchtop.xml) with the MGS mechanism coupled in.
+
+    Build with :meth:`build`; :meth:`set_drive` sets the stepper target and the load
+    for the following :meth:`step` calls.
+    """
+
+    @classmethod
+    def build(cls, params: Params, motor: StepperMotor, timestep: float = DEFAULT_TIMESTEP,
+              rotor_substep: float = DEFAULT_ROTOR_SUBSTEP) -> Physics:
+        """The rig with ``params``, driven by ``motor``, at rigid step ``timestep`` [s]."""
+        physics = cls.from_model(wrapper.MjModel(mdl.load_model("benchtop", params, timestep)))
+        physics._couple(params, motor, timestep, rotor_substep)
+        return physics
+
+    def _couple(self, params: Params, motor: StepperMotor, dt: float, rotor_substep: float) -> None:
+        m, d = self.model.ptr, self.data.ptr
+        addr, ff_mass = joint_addresses(m, d, (mdl.ARM_JOINT,))
+        self._m, self._d, self._dt = m, d, dt
+        self._mj_step, self._dflags = mj_step_c(), disableflags_view(m)
+        self._dflags_base = int(self._dflags[0])
+        self._params, self.motor = params, motor
+        self._arm = addr[mdl.ARM_JOINT]
+        self._weight = addr["weight"]
+        acc, gyro = int(m.sensor(mdl.ACC_SENSOR).adr[0]), int(m.sensor(mdl.GYRO_SENSOR).adr[0])
+        self._obs_ix = np.array([*self._arm, *self._weight, acc, gyro], dtype=np.int64)
+        self._ints, self._cf = coupling_arrays(addr, (mdl.ARM_JOINT,), acc, gyro, 1, ff_mass, dt)
+        self._P = L.pack_params(params, RESET_LOAD_OHM, rotor_substep)
+        self._S = L.initial_state(0.0)
+        self.arm_load = _arm_load(m, d, float(ff_mass[0]) - float(m.dof_armature[self._arm[1]]), params.g_m_s2)
+        self._mx = motor.initial_state()
+        self.rest_angle = rest_angle(BenchExcitation(0.0, 0.0), params)
+        self._jlog = np.zeros((256, L.J_SIZE))
+        self._table = np.zeros((2, T_SIZE))
+        self._target = 0.0
+        self._pack_args()
+        self.start_episode(self.rest_angle)
+
+    def _pack_args(self) -> None:
+        """run_steps' array arguments (voltage and trace logs off: empty buffers)."""
+        m, d = self._m, self._d
+        self._args = (self._table, self._ints, self._cf, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint,
+                      m.dof_frictionloss, d.sensordata, self._S, self._P, np.zeros(0), self._jlog,
+                      np.zeros((0, TR_SIZE)), self._dflags)
+
+    # ---- episode and drive ------------------------------------------------------------
+    def copy(self, share_model: bool = False) -> Physics:
+        """Not supported: the mechanism and motor state live outside MjData."""
+        raise NotImplementedError("mgs_mj.control.env.Physics cannot be copied (mechanism state lives outside MjData); "
+                                  "build another with mgs_mj.control.env.load()")
+
+    def reset(self, keyframe_id: int | None = None) -> None:
+        """MuJoCo's reset, then the mechanism's: a new episode from rest."""
+        super().reset(keyframe_id)
+        self.start_episode(self.rest_angle)
+
+    def start_episode(self, weight_angle: float) -> None:
+        """Mechanism and motor to the starting state, the weight at rest at
+        ``weight_angle`` [rad] mid-window (call inside ``reset_context``)."""
+        self._S[:] = L.initial_state(weight_angle)
+        self._d.qpos[self._weight[0]] = weight_angle
+        self._d.qvel[self._weight[1]] = 0.0
+        self._mx[:] = self.motor.initial_state()
+        self._target = 0.0
+        self._ints[I_K] = self._ints[I_NTR] = 0
+        self._dflags[0] = self._dflags_base
+        self._jlog[:] = 0.0
+        self._P[L.P_RL] = RESET_LOAD_OHM
+
+    def set_drive(self, target_rad: float, load_ohm: float) -> None:
+        """Stepper target angle [rad] and load resistance [ohm] from the next step on."""
+        self._target = float(target_rad)
+        self._P[L.P_RL] = float(load_ohm)
+
+    def step(self, nstep: int = 1) -> None:
+        """Advance ``nstep`` physics steps: the motor over them, then MuJoCo and the hook."""
+        with self.check_invalid_state():
+            self._advance(int(nstep))
+
+    def _advance(self, n: int) -> None:
+        if self._table.shape[0] < n + 1:
+            self._table = np.zeros((n + 1, T_SIZE))
+            self._pack_args()
+        table, p, S, ints = self._table, self._params, self._S, self._ints
+        self.motor.advance(self._mx, self._target, n, self._dt, self.arm_load, out=table[1:n + 1, :3])
+        rows = table[1:n + 1]
+        fx, fy, _, wdz = swing_arm_inertial(rows[:, 0], rows[:, 1], rows[:, 2], p.arm_length_m, p.g_m_s2)
+        rows[:, T_FX], rows[:, T_FY], rows[:, T_WDZ] = fx, fy, wdz
+        # MuJoCo computes sensors only in a step ending at a multiple of I_TREVERY: the
+        # last one of this call, whose sensors are the IMU observation (no trace kept)
+        ints[I_TREVERY] = ints[I_K] + n
+        run_steps(self._mj_step, self._m._address, self._d._address, n, False, True, *self._args)
+        if int(S[L.S_NJ]) > self._jlog.shape[0] // 2:
+            self._jlog = np.concatenate([self._jlog, np.zeros_like(self._jlog)])
+            self._pack_args()
+        if S[L.S_FAIL] or not math.isfinite(S[L.S_PHID] + S[L.S_BETA] + self._mx[X_THD]):
+            self._dflags[0] = self._dflags_base  # run_steps stopped early: sensors back on
+            raise control.PhysicsError(guard_message(S, self._d, self._dt, self.energy_audit(), math.inf))
+
+    # ---- observations -------------------------------------------------------------------
+    def _snapshot(self) -> np.ndarray:
+        """Every observation now, in one fresh flat array (layout ``OBS_SLICES``)."""
+        out = np.empty(OBS_SIZE)
+        _observe(out, self._d.qpos, self._d.qvel, self._d.sensordata, self._S, self._P, self._mx, self._obs_ix,
+                 self.motor.field_rad(self._mx))
+        return out
+
+    def observation(self) -> dict[str, np.ndarray]:
+        """All observations (module docstring), in its order: views of one fresh array."""
+        flat = self._snapshot()
+        return {name: flat[sl] for name, sl in _OBS_ITEMS}
+
+    def arm_angle(self) -> np.ndarray:
+        """Swing-arm angle [rad]."""
+        return self._snapshot()[OBS_SLICES["arm_angle"]]
+
+    def arm_rate(self) -> np.ndarray:
+        """Swing-arm rate [rad/s]."""
+        return self._snapshot()[OBS_SLICES["arm_rate"]]
+
+    def housing_acc(self) -> np.ndarray:
+        """Housing accelerometer, housing frame [m/s^2]."""
+        return self._snapshot()[OBS_SLICES["housing_acc"]]
+
+    def housing_gyro(self) -> np.ndarray:
+        """Housing gyro, housing frame [rad/s]."""
+        return self._snapshot()[OBS_SLICES["housing_gyro"]]
+
+    def weight_angle(self) -> np.ndarray:
+        """Oscillating weight's angle in the housing [rad]."""
+        return self._snapshot()[OBS_SLICES["weight_angle"]]
+
+    def weight_rate(self) -> np.ndarray:
+        """Oscillating weight's rate [rad/s]."""
+        return self._snapshot()[OBS_SLICES["weight_rate"]]
+
+    def rectifier_edge(self) -> np.ndarray:
+        """Ratchet edge the weight is against: -1, 0, +1."""
+        return self._snapshot()[OBS_SLICES["rectifier_edge"]]
+
+    def backlash_offset(self) -> np.ndarray:
+        """Weight angle minus the backlash window's centre [rad]."""
+        return self._snapshot()[OBS_SLICES["backlash_offset"]]
+
+    def spring_wind(self) -> np.ndarray:
+        """Spring deflection beta - eta2 alpha [rad]."""
+        return self._snapshot()[OBS_SLICES["spring_wind"]]
+
+    def rotor_speed(self) -> np.ndarray:
+        """Generator rotor rate [rad/s]."""
+        return self._snapshot()[OBS_SLICES["rotor_speed"]]
+
+    def load_voltage(self) -> np.ndarray:
+        """Voltage across the load [V]."""
+        return self._snapshot()[OBS_SLICES["load_voltage"]]
+
+    def harvested_energy(self) -> np.ndarray:
+        """Energy delivered to the load this episode [J]."""
+        return self._snapshot()[OBS_SLICES["harvested_energy"]]
+
+    def jumps(self) -> np.ndarray:
+        """Completed spring jumps this episode."""
+        return self._snapshot()[OBS_SLICES["jumps"]]
+
+    def motor_command(self) -> np.ndarray:
+        """Driver's field angle [rad]."""
+        return self._snapshot()[OBS_SLICES["motor_command"]]
+
+    def missed_steps(self) -> np.ndarray:
+        """Full steps the motor has missed this episode."""
+        return self._snapshot()[OBS_SLICES["missed_steps"]]
+
+    def load_energy_J(self) -> float:
+        """Energy delivered to the load this episode [J] (a float)."""
+        return float(self._S[L.S_ELOAD])
+
+    def jump_log(self) -> np.ndarray:
+        """The completed jumps so far, columns of ``mechanism.layout.J_*`` (a copy)."""
+        return self._jlog[: int(self._S[L.S_NJ])].copy()
+
+    def energy_audit(self) -> dict[str, float]:
+        """The testbench's energy audit of the episode so far [J]."""
+        return energy_audit(self._S, self._P, float(self._d.qvel[self._weight[1]]))
+
+
+class HarvestTask(base.Task):
+    """Drive the arm, choose the load, harvest: reward = load energy per control step [J]."""
+
+    def __init__(self, arm_limit_rad: float, load_range_ohm: tuple[float, float], weight_jitter_rad: float,
+                 random: int | np.random.RandomState | None = None):
+        lo, hi = (float(v) for v in load_range_ohm)
+        if not (math.isfinite(arm_limit_rad) and arm_limit_rad > 0):
+            raise ValueError(f"arm_limit must be a finite angle > 0, got {arm_limit_rad!r}")
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise ValueError(f"load_range_ohm must be 0 < low < high (finite), got {load_range_ohm!r}")
+        if not (math.isfinite(weight_jitter_rad) and weight_jitter_rad >= 0):
+            raise ValueError(f"weight_jitter must be a finite angle >= 0, got {weight_jitter_rad!r}")
+        self._lo = np.array([-arm_limit_rad, lo])
+        self._hi = np.array([arm_limit_rad, hi])
+        self._jitter = weight_jitter_rad
+        self._e0 = 0.0
+        super().__init__(random=random)
+
+    def initialize_episode(self, physics: Physics) -> None:
+        physics.start_episode(physics.rest_angle + self.random.uniform(-self._jitter, self._jitter))
+        self._e0 = 0.0
+        super().initialize_episode(physics)
+
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+        return specs.BoundedArray((2,), np.float64, self._lo.copy(), self._hi.copy(), name="\t".join(ACTIONS))
+
+    def observation_spec(self, physics: Physics) -> dict[str, specs.Array]:
+        return {name: specs.Array((size,), np.float64, name=name) for name, size in OBSERVATIONS}
+
+    def before_step(self, action: Any, physics: Physics) -> None:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,) = ({', '.join(ACTIONS)}), got shape {a.shape}")
+        target, load_ohm = float(a[0]), float(a[1])
+        if not (math.isfinite(target) and math.isfinite(load_ohm)):
+            raise ValueError(f"action must be finite, got {ACTIONS[0]}={target!r}, {ACTIONS[1]}={load_ohm!r}")
+        self._e0 = physics.load_energy_J()
+        lo, hi = self._lo, self._hi
+        physics.set_drive(min(max(target, lo[0]), hi[0]), min(max(load_ohm, lo[1]), hi[1]))
+
+    def get_observation(self, physics: Physics) -> dict[str, np.ndarray]:
+        return physics.observation()
+
+    def get_reward(self, physics: Physics) -> float:
+        return physics.load_energy_J() - self._e0
+
+
+def load(*, params: Params | None = None, motor: StepperMotor | None = None,
+         time_limit: float = DEFAULT_TIME_LIMIT, control_timestep: float = DEFAULT_CONTROL_TIMESTEP,
+         physics_timestep: float = DEFAULT_TIMESTEP, rotor_substep: float = DEFAULT_ROTOR_SUBSTEP,
+         arm_limit_deg: float = DEFAULT_ARM_LIMIT_DEG,
+         load_range_ohm: tuple[float, float] = DEFAULT_LOAD_RANGE_OHM,
+         weight_jitter_deg: float = DEFAULT_WEIGHT_JITTER_DEG,
+         random: int | np.random.RandomState | None = None) -> control.Environment:
+    """The swing-arm harvesting environment.
+
+    Args:
+        params: MGS parameters (nominal hybrid when None).
+        motor: the stepper and its driver (:class:`StepperMotor` defaults when None);
+            the arm it carries is taken from the model (:attr:`Physics.arm_load`).
+        time_limit: episode length [s].
+        control_timestep: interval between actions [s], a multiple of physics_timestep.
+        physics_timestep: MuJoCo rigid-body step [s].
+        rotor_substep: largest RK4 sub-step of the generator rotor [s].
+        arm_limit_deg: bound on the arm target [deg] (symmetric).
+        load_range_ohm: (low, high) bounds on the load resistance [ohm].
+        weight_jitter_deg: the weight starts at rest within this of its equilibrium [deg].
+        random: seed or RandomState of the task (the weight's start).
+    """
+    if not (isinstance(time_limit, (int, float)) and time_limit > 0):
+        raise ValueError(f"time_limit must be a number of seconds > 0, got {time_limit!r}")
+    physics = Physics.build(params or Params.nominal(), motor or StepperMotor(), physics_timestep, rotor_substep)
+    task = HarvestTask(math.radians(arm_limit_deg), load_range_ohm, math.radians(weight_jitter_deg), random=random)
+    return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_timestep)
+
+
+def rollout(env: control.Environment, policy: Callable[[Any], Any]) -> dict[str, np.ndarray]:
+    """Run one episode of ``env`` with ``policy(time_step) -> action``.
+
+    Returns arrays stacked over the control steps: ``time`` [s] (K + 1, from the
+    reset), every observation (K + 1, size), ``action`` (K, 2) as the policy gave it
+    and ``reward`` (K,) [J].
+    """
+    ts = env.reset()
+    times, obs, actions, rewards = [env.physics.time()], [ts.observation], [], []
+    while not ts.last():
+        action = policy(ts)
+        ts = env.step(action)
+        times.append(env.physics.time())
+        obs.append(ts.observation)
+        actions.append(np.asarray(action, dtype=np.float64))
+        rewards.append(ts.reward)
+    out = {name: np.stack([o[name] for o in obs]) for name, _ in OBSERVATIONS}
+    out.update(time=np.array(times), action=np.array(actions), reward=np.array(rewards))
+    return out
+
+
+@njit(cache=True)
+def _observe(out, qpos, qvel, sensordata, S, P, mx, ix, field):
+    """Fill ``out`` with the observations in ``OBSERVATIONS`` order (``field``: the
+    motor's field angle, passed in so this compiled function calls nothing outside
+    the modules whose source keys the numba cache)."""
+    out[0], out[1] = qpos[ix[_IX_AQ]], qvel[ix[_IX_AV]]
+    for i in range(3):
+        out[2 + i] = sensordata[ix[_IX_ACC] + i]
+        out[5 + i] = sensordata[ix[_IX_GYRO] + i]
+    out[8], out[9] = qpos[ix[_IX_WQ]], qvel[ix[_IX_WV]]
+    out[10], out[11] = S[L.S_EDGE], S[L.S_PHI] - S[L.S_C]
+    out[12], out[13] = S[L.S_BETA] - P[L.P_ETA2] * S[L.S_ALPHA], S[L.S_ALPHAD]
+    out[14] = _load_voltage(S[L.S_ALPHA], S[L.S_ALPHAD], S[L.S_I], P)
+    out[15], out[16] = S[L.S_ELOAD], S[L.S_NJ]
+    out[17], out[18] = field, mx[X_MISSED]
+
+
+def _arm_load(m: mj.MjModel, d: mj.MjData, inertia: float, g: float) -> ArmLoad:
+    """The arm as the motor sees it: ``inertia`` about the pivot [kg m^2] (the
+    model's, less the stepper armature) and the gravity moment of everything it
+    carries, from the model's masses at arm angle 0 (after ``mj_forward``)."""
+    body = m.body("arm").id
+    r_com = float(d.xpos[body][2] - d.subtree_com[body][2])
+    return ArmLoad(inertia_kg_m2=inertia, gravity_moment_Nm=float(m.body_subtreemass[body]) * g * r_com)

@@ -1,0 +1,110 @@
+"""A run on disk: an mgs-recording/1 directory plus ``summary.json`` and ``trace.npz``.
+
+``write_run`` turns a :class:`~mgs_mj.sim.simulate.Result` into the directory the other
+tools read (the recording through :mod:`mgs_mj.io.recording`, the only reader/writer of
+the format); ``Recording.to_excitation`` rebuilds the excitation of any recording.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording, read_recording
+from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.sim import coupling as plugin
+from mgs_mj.sim.simulate import Result
+
+TRACE_COLUMNS = ("t_s", "drive_rad", "phi_rad", "phid_rad_s", "beta_rad", "alpha_rad", "alphad_rad_s",
+                 "edge", "load_energy_J", "acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "gyro_z")
+
+
+def to_recording(result: Result, label: str = "") -> Recording:
+    """The mgs-recording/1 content of a simulated run."""
+    exc = result.excitation
+    t = np.arange(result.v_load.size) / result.voltage_rate_hz
+    common = dict(load_ohm=result.load_ohm, duration_s=result.duration_s, t_s=t,
+                  v_load_V=result.v_load, label=label or _label(result))
+    if isinstance(exc, BenchExcitation):
+        tr = result.trace
+        return Recording(excitation="benchtop", benchtop=BenchtopSpec(exc.freq_hz, exc.amp_deg,
+                                                                            result.params.arm_length_m),
+                         arm=(tr[:, plugin.TR_T], tr[:, plugin.TR_DRIVE]), **common)
+    return Recording(excitation="imu", imu=ImuTable(exc.t_s - exc.t_s[0], exc.acc, exc.gyro), **common)
+
+
+def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any] | None = None) -> Path:
+    """Write the run atomically: either the whole directory appears or none of it.
+
+    A result whose voltage is memory-mapped (a :class:`~mgs_mj.sim.simulate.DiskSink`
+    run) is streamed to voltage.csv block by block, so long runs stay in flat memory.
+    """
+    from mgs_mj.io.recording import write_recording, write_recording_streamed
+
+    out_dir = Path(out_dir)
+    summary = result.summary()
+    summary.update(extra_summary or {})
+
+    def extra(tmp: Path) -> None:
+        (tmp / "summary.json").write_text(json.dumps(_clean(summary), indent=2) + "\n")
+        np.savez_compressed(tmp / "trace.npz", trace=result.trace, columns=np.array(TRACE_COLUMNS),
+                            jumps=result.jumps, trace_rate_hz=result.trace_rate_hz)
+
+    if isinstance(result.v_load, np.memmap):
+        head = dataclasses.replace(result, v_load=np.asarray(result.v_load[:2]),
+                                   duration_s=1.0 / result.voltage_rate_hz)
+        return write_recording_streamed(out_dir, to_recording(head), result.v_load, result.voltage_rate_hz,
+                                        result.duration_s, extra)
+    return write_recording(out_dir, to_recording(result), extra=extra)
+
+
+def load_run(path: str | Path) -> tuple[Recording, dict[str, Any] | None]:
+    """A run directory's recording and, when present, its summary."""
+    rec = read_recording(path)
+    summary_path = Path(path) / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.exists() else None
+    return rec, summary
+
+
+def _label(result: Result) -> str:
+    exc = result.excitation
+    head = (f"bench {exc.freq_hz:g} Hz {exc.amp_deg:g} deg" if isinstance(exc, BenchExcitation)
+            else f"imu {len(exc.t_s)} samples")
+    return f"mgs-mj {head}, {result.load_ohm:g} ohm, {result.params.damping}"
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-safe copy: non-finite floats become None."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def simulated_imu(result: Result) -> ImuTable:
+    """The housing IMU MuJoCo logged during a run, as an imu.csv table from t = 0.
+
+    A trace row's sensor columns are those of the step that ended at the row's time
+    (MuJoCo computes sensors before integrating), so they belong at t - dt; they are
+    put back on the trace's uniform grid from t = 0 by linear interpolation (the first
+    sample extrapolated).
+    """
+    tr = result.trace[1:]
+    t = tr[:, plugin.TR_T] - result.timestep
+    cols = np.r_[plugin.TR_ACC:plugin.TR_ACC + 3, plugin.TR_GYRO:plugin.TR_GYRO + 3]
+    data = tr[:, cols]
+    first = data[0] - (data[1] - data[0]) * t[0] / (t[1] - t[0])
+    t, data = np.r_[0.0, t], np.vstack([first, data])
+    grid = np.arange(int(t[-1] * result.trace_rate_hz + 1e-9) + 1) / result.trace_rate_hz
+    out = np.stack([np.interp(grid, t, data[:, i]) for i in range(6)], axis=1)
+    return ImuTable(grid, out[:, :3], out[:, 3:])

@@ -1,0 +1,154 @@
+"""One rigid-body step of the MGS chain: rectifier -> spring -> rotor -> load.
+
+The rigid-body integrator (MuJoCo, or anything else) moves the weight over a step
+of dt; :func:`mechanism_step` then
+
+1. books the step's work: the inertial load's work on the weight, the weight's
+   viscous and Coulomb losses, and the work the weight did on the ratchet;
+2. moves the backlash window and winds the spring by the motion beyond an edge
+   (:func:`~mgs_mj.physics.rectifier.advance_window`);
+3. integrates the rotor, eq. (12), over the same dt in RK4 sub-steps of at most
+   P[P_H] with the spring end beta moving linearly (the stiff rotor is resolved at
+   ~40 kHz while the weight needs ~2 kHz), integrating load, coil and rotor losses
+   and the spring's input work alongside;
+4. runs the jump detector each sub-step and samples the load voltage on a fixed
+   grid (linear between sub-steps);
+5. trips a guard (S[S_FAIL]) when the state goes non-finite or the rotor passes
+   MAX_ROTOR_RAD_S, so the caller can stop with the time and the state.
+
+Outside a jump, with the rotor below QUIET_ROTOR_RAD_S, it takes one RK4 step per
+rigid step: the rotor then only creeps in its detent well (the well's ~266 Hz is
+still 7 steps a period at 5e-4 s), and a break-away starts slowly enough that the
+next step is already fine. A coil inductance or a rotor dry friction (whose smoothed
+law is a stiff damper at rest) asks for more steps: h stays within their time constants.
+
+:func:`weight_band` gives the torque law the weight must see during the next step.
+"""
+
+import math
+
+from numba import njit
+
+from mgs_mj.physics.generator import COULOMB_SMOOTH_RAD_S, load_voltage, rotor_rk4
+from mgs_mj.physics.jumps import update_jump
+from mgs_mj.physics.layout import (
+    FAIL_NONFINITE,
+    FAIL_OVERSPEED,
+    MAX_ROTOR_RAD_S,
+    P_BGT,
+    P_BM,
+    P_DB,
+    P_ETA1,
+    P_ETA2,
+    P_H,
+    P_IGT,
+    P_K,
+    P_LC,
+    P_RC,
+    P_RL,
+    P_TC,
+    P_TCGT,
+    P_VDT,
+    QUIET_ROTOR_RAD_S,
+    S_ALPHA,
+    S_ALPHAD,
+    S_BETA,
+    S_C,
+    S_ECOIL,
+    S_EDGE,
+    S_ELOAD,
+    S_ERV,
+    S_EWC,
+    S_EWV,
+    S_FAIL,
+    S_FAIL_T,
+    S_I,
+    S_INJ,
+    S_NEXTV,
+    S_PHI,
+    S_PHID,
+    S_T,
+    S_VBASE,
+    S_WIN,
+    S_WRAT,
+    S_WSPR,
+)
+from mgs_mj.physics.rectifier import advance_window, ratchet_band
+from mgs_mj.physics.spring import spring_torque
+
+
+@njit(cache=True)
+def weight_band(S, P):
+    """(bias torque, friction loss) [N m] the weight's hinge needs for the next step."""
+    tau_s = spring_torque(S[S_BETA], S[S_ALPHA], P[P_K], P[P_ETA2])
+    return ratchet_band(S[S_EDGE], tau_s, P[P_TC], P[P_ETA1])
+
+
+@njit(cache=True)
+def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt: float,
+                   vlog, jlog) -> None:
+    """Advance the mechanism state S over one rigid-body step of dt [s].
+
+    phi, phid: the weight's angle [rad] and rate [rad/s] at the end of the step;
+    A: inertial torque on the weight at the start of the step [N m];
+    tau_mech: the torque the rectifier and bearing friction put on the weight during
+    the step (bias plus friction constraint) [N m];
+    vlog: voltage buffer; sample j (at j P[P_VDT]) goes to vlog[j - S[S_VBASE]]
+    (the caller drains the buffer and moves S_VBASE); jlog: jump log (see layout.J_*).
+    """
+    dphi = phi - S[S_PHI]
+    S[S_WIN] += A * dphi
+    S[S_EWV] += P[P_BM] * phid * dphi
+    coulomb = P[P_TC] * abs(dphi)
+    S[S_EWC] += coulomb
+    S[S_WRAT] += -tau_mech * dphi - coulomb
+    S[S_PHI], S[S_PHID] = phi, phid
+
+    c, edge, dbeta = advance_window(S[S_C], phi, P[P_DB], P[P_ETA1])
+    S[S_C], S[S_EDGE] = c, edge
+
+    quiet = S[S_INJ] == 0.0 and abs(S[S_ALPHAD]) < QUIET_ROTOR_RAD_S
+    n = 1 if quiet else max(1, int(math.ceil(dt / P[P_H] - 1e-9)))
+    if P[P_LC] > 0.0:  # keep RK4 inside the coil's L/R time constant
+        n = max(n, int(math.ceil(dt * (P[P_RC] + P[P_RL]) / P[P_LC] - 1e-9)))
+    # ... and inside the rotor drag's time constant: near rest the smoothed Coulomb drag is a
+    # damper T_cgt / COULOMB_SMOOTH_RAD_S (700 b_gt at T_cgt = 1.4e-6 N m), and one quiet step of
+    # 5e-4 s across it (h lambda = 13) chatters and books spurious loss (audit 7 % off).
+    n = max(n, int(math.ceil(dt * (P[P_BGT] + P[P_TCGT] / COULOMB_SMOOTH_RAD_S) / P[P_IGT] - 1e-9)))
+    h = dt / n
+    rate = dbeta / dt
+    alpha, alphad, beta, cur = S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I]
+    v0 = load_voltage(alpha, alphad, cur, P)
+    for i in range(n):
+        t0 = S[S_T] + i * h
+        b0 = beta + rate * i * h
+        alpha, alphad, cur, e_l, e_c, e_v, w_s = rotor_rk4(alpha, alphad, cur, b0, rate, h, P)
+        S[S_ELOAD] += e_l
+        S[S_ECOIL] += e_c
+        S[S_ERV] += e_v
+        S[S_WSPR] += w_s
+        update_jump(S, P, t0 + h, alpha, alphad, h, jlog)
+        v1 = load_voltage(alpha, alphad, cur, P)
+        _sample_voltage(S, P, t0, h, v0, v1, vlog)
+        v0 = v1
+    S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I] = alpha, alphad, beta + dbeta, cur
+    S[S_T] = S[S_T] + dt
+    if not (math.isfinite(alpha) and math.isfinite(alphad) and math.isfinite(phi) and math.isfinite(phid)):
+        S[S_FAIL], S[S_FAIL_T] = FAIL_NONFINITE, S[S_T]
+    elif abs(alphad) > MAX_ROTOR_RAD_S:
+        S[S_FAIL], S[S_FAIL_T] = FAIL_OVERSPEED, S[S_T]
+
+
+@njit(cache=True)
+def _sample_voltage(S, P, t0: float, h: float, v0: float, v1: float, vlog) -> None:
+    """Write the grid samples falling in (t0, t0 + h], interpolated from v0 to v1."""
+    vdt = P[P_VDT]
+    while True:
+        j = int(S[S_NEXTV])
+        ts = j * vdt
+        if ts > t0 + h + 1e-6 * vdt:  # round-off guard; samples are vdt apart
+            return
+        k = j - int(S[S_VBASE])
+        if k < vlog.shape[0]:
+            vlog[k] = v0 + (v1 - v0) * min(1.0, max(0.0, (ts - t0) / h))
+        S[S_NEXTV] = j + 1.0

@@ -1,0 +1,189 @@
+"""The thin MuJoCo coupling: the per-step plugin hook.
+
+Called once between consecutive ``mj_step`` calls, :func:`hook` does, in compiled
+code on numpy views of mjModel/mjData:
+
+* post-step (the step just taken): read the weight joint's angle and rate and the
+  torque the friction constraint put on it, and hand them to
+  :func:`mgs_mj.physics.step.mechanism_step` (rectifier, spring, rotor sub-steps,
+  jump log, voltage log, energy audit);
+* trace: every ``tr_every`` steps, one row of the decimated state;
+* pre-step (the step about to be taken): prescribe the drive joints (the arm
+  pivot, or the IMU base's slides and yaw: position and velocity reset to the drive,
+  acceleration by a feed-forward torque through a large armature), set the weight's
+  ratchet band (bias torque in ``qfrc_applied`` and ``dof_frictionloss``), and move
+  the display joints of the spring barrel and the rotor.
+
+The band must be in place before ``mj_step`` (MuJoCo builds its friction rows in
+the position stage), so the hook runs between steps rather than as a MuJoCo
+callback. :func:`run_steps` runs a chunk of steps as one compiled loop that calls
+MuJoCo's C ``mj_step`` through ctypes (the same function the Python bindings call),
+which saves the Python loop and the numba dispatch per step.
+
+Scheme (README, "Numerical scheme"): implicitfast rigid bodies at dt, noslip
+friction for stick/slip and the ratchet band, the rotor in RK4 sub-steps inside the
+hook.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import glob
+import math
+import os
+
+import mujoco
+import numpy as np
+from numba import njit
+
+from mgs_mj.physics.layout import P_J, P_L, P_M, S_ALPHA, S_ALPHAD, S_BETA, S_EDGE, S_ELOAD, S_FAIL, S_PHI, S_T
+from mgs_mj.physics.step import mechanism_step, weight_band
+
+# ints slots: qpos / dof addresses of the joints the hook touches, sensors, counters
+I_WQ, I_WV, I_RQ, I_RV, I_BQ, I_BV = 0, 1, 2, 3, 4, 5
+I_ACC, I_GYRO = 6, 7         # sensordata addresses of the accelerometer and gyro
+I_TREVERY = 8                # trace every this many steps
+I_K = 9                      # steps taken (counter)
+I_NTR = 10                   # trace rows in the current buffer (counter)
+I_ND = 11                    # number of drive joints, then (qpos adr, dof adr) each
+I_DRIVE = 12
+I_SIZE = I_DRIVE + 6
+# cf slots: feed-forward inertia of each drive joint, then the rigid step
+C_FF, C_DT = 0, 3
+# drive-table columns: per drive joint (q, v, a), then the excitation of eq. (5)
+T_FX, T_FY, T_WDZ = 9, 10, 11
+T_SIZE = 12
+# trace columns
+TR_T, TR_DRIVE, TR_PHI, TR_PHID, TR_BETA, TR_ALPHA, TR_ALPHAD, TR_EDGE, TR_ELOAD = range(9)
+TR_ACC, TR_GYRO = 9, 12
+TR_SIZE = 15
+POST, PRE = 1, 2
+
+
+@njit(cache=True)
+def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss,
+         sensordata, S, P, vlog, jlog, trace):
+    """POST: the step of table[row - 1] just ended; PRE: table[row] is next."""
+    wq, wv = ints[I_WQ], ints[I_WV]
+    if flags & POST:
+        prev = table[row - 1]
+        phi0 = S[S_PHI]
+        A = (P[P_M] * P[P_L] * (prev[T_FX] * math.sin(phi0) - prev[T_FY] * math.cos(phi0))
+             - P[P_J] * prev[T_WDZ])
+        tau_mech = qfrc_applied[wv] + qfrc_constraint[wv]
+        mechanism_step(S, P, qpos[wq], qvel[wv], A, tau_mech, cf[C_DT], vlog, jlog)
+        ints[I_K] += 1
+    if ints[I_K] % ints[I_TREVERY] == 0 and ints[I_NTR] < trace.shape[0]:
+        _trace_row(trace[ints[I_NTR]], ints, qpos, qvel, sensordata, S)
+        ints[I_NTR] += 1
+    if flags & PRE:
+        cur = table[row]
+        for j in range(ints[I_ND]):
+            qa, va = ints[I_DRIVE + 2 * j], ints[I_DRIVE + 2 * j + 1]
+            qpos[qa], qvel[va] = cur[3 * j], cur[3 * j + 1]
+            qfrc_applied[va] = cf[C_FF + j] * cur[3 * j + 2]
+        bias, fl = weight_band(S, P)
+        qfrc_applied[wv] = bias
+        frictionloss[wv] = fl
+        qpos[ints[I_RQ]], qvel[ints[I_RV]] = S[S_ALPHA], 0.0
+        qpos[ints[I_BQ]], qvel[ints[I_BV]] = S[S_BETA], 0.0
+
+
+@njit(cache=True)
+def _trace_row(tr, ints, qpos, qvel, sensordata, S):
+    """The state at S[S_T]; the IMU columns are MuJoCo's sensors of the step that
+    just ended, i.e. at S[S_T] - dt (sensors are computed before integration)."""
+    tr[TR_T], tr[TR_PHI], tr[TR_PHID] = S[S_T], qpos[ints[I_WQ]], qvel[ints[I_WV]]
+    tr[TR_DRIVE] = qpos[ints[I_DRIVE + 2 * (ints[I_ND] - 1)]]
+    tr[TR_BETA], tr[TR_ALPHA], tr[TR_ALPHAD] = S[S_BETA], S[S_ALPHA], S[S_ALPHAD]
+    tr[TR_EDGE], tr[TR_ELOAD] = S[S_EDGE], S[S_ELOAD]
+    for i in range(3):
+        tr[TR_ACC + i] = sensordata[ints[I_ACC] + i]
+        tr[TR_GYRO + i] = sensordata[ints[I_GYRO] + i]
+
+
+def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], acc_adr: int,
+                    gyro_adr: int, tr_every: int, ff_mass: np.ndarray, dt: float):
+    """Pack the hook's integer and float coupling arrays.
+
+    addr maps joint role ("weight", "rotor", "barrel") and each drive joint's name to
+    its (qpos address, dof address).
+    """
+    ints = np.zeros(I_SIZE, dtype=np.int64)
+    ints[I_WQ], ints[I_WV] = addr["weight"]
+    ints[I_RQ], ints[I_RV] = addr["rotor"]
+    ints[I_BQ], ints[I_BV] = addr["barrel"]
+    ints[I_ACC], ints[I_GYRO], ints[I_TREVERY] = acc_adr, gyro_adr, tr_every
+    ints[I_ND] = len(drive)
+    for j, name in enumerate(drive):
+        ints[I_DRIVE + 2 * j], ints[I_DRIVE + 2 * j + 1] = addr[name]
+    cf = np.zeros(4)
+    cf[C_FF:C_FF + len(drive)] = ff_mass
+    cf[C_DT] = dt
+    return ints, cf
+
+
+@njit(cache=True)
+def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qvel, qfrc_applied,
+              qfrc_constraint, frictionloss, sensordata, S, P, vlog, jlog, trace, dflags):
+    """n rigid steps with the hook between them; table[1:n+1] are their drive rows and
+    table[0] the previous step's (posted first when ``post_first``); the last step is
+    posted when ``post_last``. ``step(mp, dp)`` is MuJoCo's C mj_step. Stops early when
+    a guard trips (S[S_FAIL]).
+
+    ``dflags`` views mjModel.opt.disableflags: sensors (MuJoCo's most expensive stage
+    here) are computed only in the steps whose end is traced.
+    """
+    args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, sensordata, S, P, vlog,
+            jlog, trace)
+    base = dflags[0] & ~SENSOR_OFF
+    hook(1, PRE | (POST if post_first else 0), *args)
+    for j in range(n):
+        if j > 0:
+            hook(j + 1, POST | PRE, *args)
+            if S[S_FAIL] != 0.0:
+                dflags[0] = base
+                return
+        dflags[0] = base if (ints[I_K] + 1) % ints[I_TREVERY] == 0 else base | SENSOR_OFF
+        step(mp, dp)
+    dflags[0] = base
+    if post_last:
+        hook(n + 1, POST, *args)
+
+
+SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
+def disableflags_view(m: mujoco.MjModel) -> np.ndarray:
+    """A writable one-element int32 view of ``m.opt.disableflags``.
+
+    The bindings expose the flag as a Python int only; compiled code needs its
+    address, which is found by writing two probe values and looking for the one slot
+    of the struct's first 4 KiB that follows both.
+    """
+    raw = np.frombuffer((ctypes.c_int32 * 1024).from_address(m._address), dtype=np.int32)
+    old, hits = m.opt.disableflags, None
+    for probe in (0x2A5A5A5A, 0x13572468):
+        m.opt.disableflags = probe
+        found = set(np.flatnonzero(raw == probe).tolist())
+        hits = found if hits is None else hits & found
+    m.opt.disableflags = old
+    if len(hits) != 1:
+        raise RuntimeError("cannot locate mjModel.opt.disableflags")
+    i = hits.pop()
+    return raw[i:i + 1]
+
+
+@functools.cache
+def mj_step_c():
+    """MuJoCo's C ``mj_step(const mjModel*, mjData*)`` from the wheel's libmujoco, for
+    compiled loops (pass ``model._address``, ``data._address``)."""
+    here = os.path.dirname(mujoco.__file__)
+    libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")) + glob.glob(os.path.join(here, "libmujoco*.dylib")))
+    if not libs:
+        raise RuntimeError(f"cannot find libmujoco in {here}")
+    fn = ctypes.CDLL(libs[0]).mj_step
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    return fn

@@ -1,0 +1,51 @@
+"""A small run of experiments/discrepancy_proof.py: the paper's story and a control, blinded."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "experiments" / "discrepancy_proof.py"
+
+
+def _proof():
+    if "discrepancy_proof" in sys.modules:
+        return sys.modules["discrepancy_proof"]
+    spec = importlib.util.spec_from_file_location("discrepancy_proof", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["discrepancy_proof"] = mod  # so its pool workers can pickle its functions by name
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_cases_are_reproducible_and_independent_of_how_many_are_run():
+    proof = _proof()
+    assert proof.case_spec(3, 5) == proof.case_spec(3, 5)
+    assert proof.case_spec(3, 5) != proof.case_spec(4, 5)
+    kinds = [proof.case_spec(1, i)["kind"] for i in range(28)]
+    assert kinds[0] == "weight_coulomb" and kinds.count("none") >= 6
+    assert set(kinds) - {"none"} == set(proof.EFFECT_KINDS)  # every catalogue effect is hidden somewhere
+    story = proof.case_spec(1, 0)
+    assert story["baseline"] == "viscous" and story["truth"]["T_c_Nm"] == 7.5e-5
+
+
+@pytest.mark.slow
+def test_the_papers_story_and_a_control(tmp_path, capsys):
+    """Viscous baseline vs Coulomb data names Coulomb friction and recovers T_c ~ 7.5e-5 N m;
+    a control from the independent scipy integrator is not missing physics."""
+    proof = _proof()
+    assert proof.main(["--cases", "2", "--short", "--workers", "2", "--out", str(tmp_path),
+                       "--json", str(tmp_path / "all.json")]) == 0
+    printed = capsys.readouterr().out
+    assert "confusion table" in printed and "correct identification: 2/2" in printed
+    res = {r["spec"]["index"]: r for r in json.loads((tmp_path / "all.json").read_text())}
+    story, control = res[0], res[1]
+    assert story["found"] == "weight_coulomb"
+    assert story["parameters"]["T_c_Nm"]["value"] == pytest.approx(7.5e-5, rel=0.2)
+    assert story["held_out_gain"] > 9
+    assert control["spec"]["integrator"] == "reference" and control["found"] == "none"
+    # resumable: a second run finds both cases done and runs nothing
+    assert proof.main(["--cases", "2", "--short", "--workers", "1", "--out", str(tmp_path)]) == 0
+    assert "2 already done, 0 to run" in capsys.readouterr().out

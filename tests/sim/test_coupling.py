@@ -1,0 +1,39 @@
+"""The MuJoCo coupling: the weight feels exactly the inertial load of model-notes.md."""
+
+import numpy as np
+
+from mgs_mj.motion.excitation import BenchExcitation, ImuExcitation, inertial_torque
+from mgs_mj.params import Params
+from mgs_mj.sim import coupling as pl
+from mgs_mj.sim.simulate import run
+
+
+def _check_inertial_load(exc, p, duration):
+    """With no losses and the spring never engaged, J phidd = A(t, phi) (eq. (5))."""
+    # lossless: the audit's work in nets to ~0, so its relative bound means nothing here
+    r = run(exc, p, duration_s=duration, trace_rate_hz=1 / r_dt(), timestep=r_dt(), audit_bound=float("inf"))
+    tr = r.trace
+    t, phi, phid = tr[:, pl.TR_T], tr[:, pl.TR_PHI], tr[:, pl.TR_PHID]
+    # semi-implicit Euler: phid[k+1] = phid[k] + dt * phidd(t_k, phi_k)
+    phidd = np.diff(phid) / np.diff(t)
+    A = inertial_torque(exc, p, t[:-1], phi[:-1])
+    assert np.ptp(phi) > 0.5  # the weight really swings
+    # to the armature coupling (weight reaction / 100 kg m^2 armature): ~1e-5 of the load
+    np.testing.assert_allclose(p.J_w * phidd, A, atol=5e-5 * np.max(np.abs(A)))
+
+
+def r_dt():
+    return 5e-4
+
+
+def test_bench_weight_feels_model_notes_inertial_load():
+    p = Params.nominal().replace(T_c_Nm=0.0, b_m_Nms=0.0, deadband_deg=359.0)
+    _check_inertial_load(BenchExcitation(1.25, 25.0), p, 3.0)
+
+
+def test_imu_weight_feels_model_notes_inertial_load():
+    t = np.linspace(0, 3, 601)
+    acc = np.stack([3 * np.sin(7 * t), 9.81 + 2 * np.cos(5 * t), 0 * t], axis=1)
+    gyro = np.stack([0 * t, 0 * t, 2 * np.sin(4 * t)], axis=1)
+    p = Params.nominal().replace(T_c_Nm=0.0, b_m_Nms=0.0, deadband_deg=359.0)
+    _check_inertial_load(ImuExcitation(t, acc, gyro), p, 2.9)
