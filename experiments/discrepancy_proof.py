@@ -34,7 +34,8 @@ from pathlib import Path
 import numpy as np
 
 from mgs_mj.diagnose.effects import CATALOGUE, by_id
-from mgs_mj.io.recording import atomic_write_text, write_recording
+from mgs_mj.io.atomic import atomic_write_text
+from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params
 from mgs_mj.sim.reference import ReferenceSolverError
 from mgs_mj.sim.simulate import SimulationError

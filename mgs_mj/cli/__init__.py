@@ -132,7 +132,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_imu(args: argparse.Namespace) -> int:
-    from mgs_mj.io.recording import read_imu_csv, read_recording
+    from mgs_mj.io.reader import read_imu_csv, read_recording
     from mgs_mj.sim.simulate import run
 
     params = _params(args)

@@ -63,7 +63,7 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         print(f"mgs-mj: warning: {r.name} not used: {r.reason}", file=sys.stderr)
     print(format_diagnosis(d))
     if args.json:
-        from mgs_mj.io.recording import atomic_write_text
+        from mgs_mj.io.atomic import atomic_write_text
 
         atomic_write_text(args.json, json.dumps(d.to_json(), indent=1) + "\n")
         print(f"  wrote           {args.json}")

@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mgs_mj.io.recording import Recording, read_recording
+from mgs_mj.io.reader import read_recording
+from mgs_mj.io.recording import Recording
 
 ARM_TOL = 0.1
 """Largest rms deviation of arm.csv from the commanded sinusoid, relative to its amplitude."""

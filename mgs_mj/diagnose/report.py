@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mgs_mj.diagnose.compare import Z_CAP, cap, simulate_record
-from mgs_mj.io.recording import atomic_write_text
+from mgs_mj.io.atomic import atomic_write_text
 
 if TYPE_CHECKING:
     from mgs_mj.diagnose import Diagnosis

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording, read_recording
+from mgs_mj.io.reader import read_recording
+from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.sim import coupling as plugin
 from mgs_mj.sim.simulate import Result
@@ -44,7 +45,7 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
     A result whose voltage is memory-mapped (a :class:`~mgs_mj.sim.simulate.DiskSink`
     run) is streamed to voltage.csv block by block, so long runs stay in flat memory.
     """
-    from mgs_mj.io.recording import write_recording, write_recording_streamed
+    from mgs_mj.io.writer import write_recording, write_recording_streamed
 
     out_dir = Path(out_dir)
     summary = result.summary()

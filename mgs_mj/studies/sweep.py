@@ -598,7 +598,7 @@ def specs_from_args(args: argparse.Namespace) -> list[RunSpec]:
 
 
 def _imu_source(path: Path) -> Imu:
-    from mgs_mj.io.recording import read_imu_csv, read_recording
+    from mgs_mj.io.reader import read_imu_csv, read_recording
 
     if path.is_dir():
         rec = read_recording(path)

@@ -36,7 +36,7 @@ border:1px solid #e0c36c}.stills{display:flex;flex-wrap:wrap;gap:12px}.stills fi
 
 def write_report(run_dir: str | Path) -> Path:
     """Write ``RUN_DIR/report.html`` for a run or sweep directory and return its path."""
-    from mgs_mj.io.recording import atomic_write_text
+    from mgs_mj.io.atomic import atomic_write_text
 
     path = Path(run_dir)
     if not path.is_dir():

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from mgs_mj.cli import main
-from mgs_mj.io.recording import read_recording
+from mgs_mj.io.reader import read_recording
 
 
 def _cli(*args, cwd=None):
@@ -35,8 +35,9 @@ def test_bench_writes_a_recording_the_reader_loads(tmp_path, capsys):
 def test_imu_command_runs_a_recording_directory(tmp_path, capsys):
     import numpy as np
 
-    from mgs_mj.io.recording import Recording, write_recording
+    from mgs_mj.io.recording import Recording
     from mgs_mj.io.runs import simulated_imu
+    from mgs_mj.io.writer import write_recording
     from mgs_mj.motion.excitation import BenchExcitation
     from mgs_mj.sim.simulate import run
 

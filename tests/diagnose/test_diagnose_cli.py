@@ -8,7 +8,9 @@ import pytest
 from mgs_mj.cli import main
 from mgs_mj.diagnose.effects import CATALOGUE
 from mgs_mj.diagnose.synth import Condition, make_recording
-from mgs_mj.io.recording import BenchtopSpec, read_recording, write_recording
+from mgs_mj.io.reader import read_recording
+from mgs_mj.io.recording import BenchtopSpec
+from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params
 
 CONDS = (Condition("benchtop", 1.5, 25.0, 550.0, 5.0), Condition("benchtop", 2.0, 18.0, 1200.0, 5.0))

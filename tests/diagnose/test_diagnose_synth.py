@@ -9,7 +9,8 @@ import pytest
 from mgs_mj.diagnose.effects import offset_table
 from mgs_mj.diagnose.features import detect_pulses
 from mgs_mj.diagnose.synth import Condition, arm_swing_table, make_recording
-from mgs_mj.io.recording import read_recording, write_recording
+from mgs_mj.io.reader import read_recording
+from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params
 
 BENCH = Condition("benchtop", 1.5, 25.0, 1200.0, 5.0)

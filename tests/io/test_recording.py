@@ -23,19 +23,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mgs_mj.io.recording import (
-    FORMAT,
-    BenchtopSpec,
-    ImuTable,
-    Recording,
-    RecordingError,
-    atomic_dir,
-    atomic_write_text,
-    read_imu_csv,
-    read_recording,
-    write_imu_csv,
-    write_recording,
-)
+from mgs_mj.io.atomic import atomic_dir, atomic_write_text
+from mgs_mj.io.reader import read_imu_csv, read_recording
+from mgs_mj.io.recording import FORMAT, BenchtopSpec, ImuTable, Recording, RecordingError
+from mgs_mj.io.writer import write_imu_csv, write_recording
 
 FUZZ_EXAMPLES = int(os.environ.get("MGS_FUZZ_EXAMPLES", "400"))
 FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, database=None,
@@ -805,7 +796,8 @@ def test_fuzz_arm_csv(content: bytes) -> None:
 WRITER = textwrap.dedent("""
     import sys
     import numpy as np
-    from mgs_mj.io.recording import BenchtopSpec, Recording, write_recording
+    from mgs_mj.io.recording import BenchtopSpec, Recording
+    from mgs_mj.io.writer import write_recording
     z = np.load(sys.argv[2])
     rec = Recording("benchtop", 1200.0, float(z["duration"]), z["t"], z["v"],
                     benchtop=BenchtopSpec(1.1, 25.0), arm=(z["ta"], z["aa"]), label="new")

@@ -9,7 +9,8 @@ import time
 import numpy as np
 import pytest
 
-from mgs_mj.io.recording import RecordingError, read_recording
+from mgs_mj.io.reader import read_recording
+from mgs_mj.io.recording import RecordingError
 from mgs_mj.io.runs import load_run, simulated_imu, to_recording, write_run
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.sim.simulate import run

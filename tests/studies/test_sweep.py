@@ -17,7 +17,8 @@ import psutil
 import pytest
 
 from mgs_mj import cli
-from mgs_mj.io.recording import ImuTable, write_imu_csv
+from mgs_mj.io.recording import ImuTable
+from mgs_mj.io.writer import write_imu_csv
 from mgs_mj.params import ParamsError
 from mgs_mj.studies.sweep import (
     OUTPUTS,

@@ -1,0 +1,445 @@
+"""Reading mgs-recording/1: strict parsing of meta.json and the CSV files.
+
+Every problem is a :class:`~mgs_mj.io.recording.RecordingError` naming the file and the
+line, key or column at fault (rules: docs/recording-format.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    pass
+
+from mgs_mj.io.recording import (
+    _HEADER_LIMIT,
+    ARM_HEADER,
+    COVER_REL_TOL,
+    DEG_SUSPECT_P99,
+    EXCITATIONS,
+    FORMAT,
+    G_SUSPECT_MAX,
+    G_SUSPECT_MEDIAN,
+    IMU_HEADER,
+    JITTER_REL_TOL,
+    LOAD_RANGE_OHM,
+    MAX_ABS_ACC,
+    MAX_ABS_ARM,
+    MAX_ABS_GYRO,
+    MAX_ABS_T,
+    MAX_ABS_V,
+    MAX_CSV_BYTES,
+    MAX_META_BYTES,
+    MIN_STEP_S,
+    MIN_VOLTAGE_RATE_HZ,
+    PRINT_DIGITS_ASSUMED,
+    RATE_REL_TOL,
+    VOLTAGE_HEADER,
+    BenchtopSpec,
+    ImuTable,
+    Recording,
+    RecordingError,
+    _one_line,
+    _show,
+)
+
+# ------------------------------------------------------------------------------------ meta.json
+
+
+@dataclasses.dataclass(frozen=True)
+class _MetaInfo:
+    excitation: str
+    load_ohm: float
+    duration_s: float
+    benchtop: BenchtopSpec | None
+    imu_file: str | None
+    label: str
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
+class _DuplicateKey(Exception):
+    pass
+
+
+def _load_meta_json(path: Path) -> dict[str, Any]:
+    """meta.json as a dict; RecordingError for a missing, oversized or malformed file."""
+    try:
+        size = path.stat().st_size
+        if not path.is_file():
+            raise RecordingError(path, "", "not a regular file")
+        if size > MAX_META_BYTES:
+            raise RecordingError(path, "", f"{size} bytes; meta.json is limited to {MAX_META_BYTES} bytes")
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise RecordingError(path, "", "missing (every recording needs meta.json)") from None
+    except OSError as e:
+        raise RecordingError(path, "", f"cannot read: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise RecordingError(path, f"line {line}", "not valid UTF-8 text") from None
+    try:
+        obj = json.loads(text, object_pairs_hook=_no_duplicates)
+    except json.JSONDecodeError as e:
+        raise RecordingError(path, f"line {e.lineno} column {e.colno}", f"invalid JSON: {e.msg}") from None
+    except _DuplicateKey as e:
+        raise RecordingError(path, f"key {e.args[0]!r}", "appears twice") from None
+    except (ValueError, RecursionError) as e:  # e.g. a 5000-digit integer, absurd nesting
+        raise RecordingError(path, "", f"invalid JSON: {_one_line(str(e))[:120]}") from None
+    if not isinstance(obj, dict):
+        raise RecordingError(path, "", f"must hold a JSON object, found {type(obj).__name__}")
+    return obj
+
+
+def _number(path: Path, block: dict[str, Any], key: str, prefix: str = "", default: float | None = None,
+            below: float | None = None, sane: tuple[float, float] | None = None) -> float:
+    """block[key] as a finite float > 0 (and < `below`, and within `sane`), or `default` if absent."""
+    name = f"key '{prefix}{key}'"
+    if key not in block:
+        if default is not None:
+            return default
+        raise RecordingError(path, name, "missing (required)")
+    value = block[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RecordingError(path, name, f"must be a number, got {_show(value)}")
+    try:
+        x = float(value)
+    except OverflowError:
+        x = math.inf
+    if not math.isfinite(x):
+        raise RecordingError(path, name, f"must be a finite number, got {_show(value)}")
+    if x <= 0:
+        raise RecordingError(path, name, f"must be > 0, got {x!r}")
+    if below is not None and x >= below:
+        raise RecordingError(path, name, f"must be < {below:g}, got {x!r}")
+    if sane is not None and not sane[0] <= x <= sane[1]:
+        raise RecordingError(path, name, f"absurd value {x!r} (expected {sane[0]:g} to {sane[1]:g})")
+    return x
+
+
+def _plain_file_name(path: Path, value: Any, key: str) -> str:
+    """A file name that stays inside the recording directory (no separators, no '..')."""
+    if not isinstance(value, str):
+        raise RecordingError(path, f"key {key!r}", f"must be a file name string, got {_show(value)}")
+    if (value in ("", ".", "..") or any(c in value for c in "/\\:\0")
+            or value != value.strip() or os.path.isabs(value)):
+        raise RecordingError(path, f"key {key!r}",
+                             f"must be a plain file name inside the recording directory, got {_show(value)}")
+    return value
+
+
+def _parse_meta(path: Path, meta: dict[str, Any]) -> _MetaInfo:
+    if "format" not in meta:
+        raise RecordingError(path, "key 'format'", f"missing (required, must be {FORMAT!r})")
+    if meta["format"] != FORMAT:
+        raise RecordingError(path, "key 'format'",
+                             f"is {_show(meta['format'])}; this reader handles {FORMAT!r} only")
+    if "excitation" not in meta:
+        raise RecordingError(path, "key 'excitation'", "missing (required: 'benchtop' or 'imu')")
+    excitation = meta["excitation"]
+    if excitation not in EXCITATIONS:
+        raise RecordingError(path, "key 'excitation'",
+                             f"must be 'benchtop' or 'imu', got {_show(excitation)}")
+    load_ohm = _number(path, meta, "load_ohm", sane=LOAD_RANGE_OHM)
+    duration_s = _number(path, meta, "duration_s")
+    label = meta.get("label", "")
+    if label is None:
+        label = ""
+    if not isinstance(label, str):
+        raise RecordingError(path, "key 'label'", f"must be a string, got {_show(label)}")
+    benchtop = None
+    imu_file = None
+    block_name = excitation
+    if block_name not in meta:
+        raise RecordingError(path, f"key {block_name!r}",
+                             f"missing (required when excitation is {block_name!r})")
+    block = meta[block_name]
+    if not isinstance(block, dict):
+        raise RecordingError(path, f"key {block_name!r}", f"must be a JSON object, got {_show(block)}")
+    if excitation == "benchtop":
+        benchtop = BenchtopSpec(
+            freq_hz=_number(path, block, "freq_hz", "benchtop."),
+            amp_deg=_number(path, block, "amp_deg", "benchtop.", below=180.0),
+            arm_length_m=_number(path, block, "arm_length_m", "benchtop.", default=0.5),
+        )
+    else:
+        if "file" not in block:
+            raise RecordingError(path, "key 'imu.file'", "missing (required, normally \"imu.csv\")")
+        imu_file = _plain_file_name(path, block["file"], "imu.file")
+    return _MetaInfo(excitation, load_ohm, duration_s, benchtop, imu_file, label)
+
+
+# ------------------------------------------------------------------------------------ CSV files
+
+
+def _open_text(path: Path):
+    # Universal newlines (LF, CRLF, CR); undecodable bytes become U+FFFD and then fail as numbers.
+    return open(path, encoding="utf-8", errors="replace", newline=None)
+
+
+def _header_names(line: str) -> tuple[str, ...]:
+    return tuple(name.strip() for name in line.lstrip("\ufeff").strip().split(","))
+
+
+def _is_number(text: str) -> bool:
+    """What numpy's loadtxt accepts as a float (ASCII, no digit underscores)."""
+    s = text.strip(" \t\f\v\r")
+    if not s.isascii() or "_" in s:
+        return False
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def _diagnose(path: Path, header: Sequence[str], numpy_message: str) -> RecordingError:
+    """Slow second pass after the fast parser failed: find the first bad line."""
+    n = len(header)
+    with _open_text(path) as f:
+        f.readline(_HEADER_LIMIT)
+        for lineno, line in enumerate(f, start=2):
+            body = line.rstrip("\n")
+            if body == "":
+                continue
+            fields = body.split(",")
+            if len(fields) != n:
+                return RecordingError(path, f"line {lineno}",
+                                      f"expected {n} comma-separated fields ({','.join(header)}), "
+                                      f"found {len(fields)}: {_show(body)}")
+            for name, text in zip(header, fields, strict=True):
+                if not _is_number(text):
+                    return RecordingError(path, f"line {lineno}, column {name}",
+                                          f"not a number: {_show(text)}")
+    return RecordingError(path, "", f"cannot parse the data: {_one_line(numpy_message)[:160]}")
+
+
+def _line_of_row(path: Path, row: int) -> str:
+    """'line N' of data row `row` (0-based; blank lines are skipped like the parser does)."""
+    k = -1
+    with _open_text(path) as f:
+        f.readline(_HEADER_LIMIT)
+        for lineno, line in enumerate(f, start=2):
+            if line != "\n":
+                k += 1
+                if k == row:
+                    return f"line {lineno}"
+    return f"data row {row + 1}"
+
+
+def _read_table(path: Path, header: Sequence[str]) -> np.ndarray:
+    """The data rows of a CSV file with exactly `header`, as a finite float64 (N >= 2, ncols) array."""
+    n = len(header)
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise RecordingError(path, "", "file is missing") from None
+    except OSError as e:
+        raise RecordingError(path, "", f"cannot read: {e.strerror or e}") from None
+    if not path.is_file():
+        raise RecordingError(path, "", "not a regular file")
+    if st.st_size > MAX_CSV_BYTES:
+        raise RecordingError(path, "", f"{st.st_size / 1e9:.1f} GB; CSV files are limited to "
+                                       f"{MAX_CSV_BYTES / 1e9:.1f} GB (split the run into shorter ones)")
+    try:
+        with _open_text(path) as f:
+            first = f.readline(_HEADER_LIMIT)
+            if _header_names(first) != tuple(header):
+                hint = " (header line missing?)" if _is_number(first.split(",")[0]) else ""
+                raise RecordingError(path, "line 1", f"header must be {','.join(header)!r}, "
+                                                     f"found {_show(first.strip())}{hint}")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "input contained no data" is reported below
+                data = np.loadtxt(f, delimiter=",", comments=None, ndmin=2, dtype=np.float64)
+    except ValueError as e:
+        if isinstance(e, RecordingError):
+            raise
+        raise _diagnose(path, header, str(e)) from None
+    except OSError as e:
+        raise RecordingError(path, "", f"cannot read: {e.strerror or e}") from None
+    if data.shape[0] < 2:
+        raise RecordingError(path, "", f"needs at least 2 data rows, found {data.shape[0]}")
+    if data.shape[1] != n:
+        raise RecordingError(path, _line_of_row(path, 0),
+                             f"expected {n} comma-separated fields ({','.join(header)}), "
+                             f"found {data.shape[1]}")
+    finite = np.isfinite(data)
+    if not finite.all():
+        row, col = np.argwhere(~finite)[0]
+        raise RecordingError(path, f"{_line_of_row(path, int(row))}, column {header[col]}",
+                             f"not a finite number ({float(data[row, col])!r})")
+    return data
+
+
+def _rounding_6_digits(t: np.ndarray) -> np.ndarray:
+    """Half a unit in the 6th significant digit of each |t| [s]: the error of %.6g printing."""
+    with np.errstate(divide="ignore"):
+        exponent = np.floor(np.log10(np.abs(t)))
+    return 0.5 * 10.0 ** (exponent - (PRINT_DIGITS_ASSUMED - 1))
+
+
+def _check_time(path: Path, t: np.ndarray, column: str = "t_s") -> float:
+    """Check strictly increasing, uniform, sane times; return the mean step [s]."""
+    big = np.flatnonzero(np.abs(t) > MAX_ABS_T)
+    if big.size:
+        i = int(big[0])
+        raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
+                             f"time {float(t[i])!r} s is absurd (|t| > {MAX_ABS_T:g} s); time 0 is the start "
+                             f"of actuation (epoch timestamps?)")
+    dt = np.diff(t)
+    bad = np.flatnonzero(~(dt > 0))
+    if bad.size:
+        i = int(bad[0]) + 1
+        hint = " (duplicate time: written with too few digits?)" if dt[i - 1] == 0 else ""
+        raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
+                             f"time not strictly increasing: {float(t[i])!r} after {float(t[i - 1])!r}{hint}")
+    step = float(t[-1] - t[0]) / (t.size - 1)
+    if step < MIN_STEP_S:
+        raise RecordingError(path, f"column {column}",
+                             f"absurd sample step {step:.3g} s (more than {1 / MIN_STEP_S:.0e} samples/s)")
+    q = _rounding_6_digits(t)
+    tol = np.minimum(np.maximum(JITTER_REL_TOL * step, 1.01 * (q[:-1] + q[1:])), 0.5 * step)
+    dev = np.abs(dt - step)
+    if (dev > tol).any():
+        with np.errstate(all="ignore"):  # tol may underflow to 0 for absurdly small steps
+            ratio = dev / tol
+        # the first step among the worst: a gap or a displaced sample, not their effect on the mean
+        i = int(np.argmax(ratio >= 0.5 * ratio.max())) + 1
+        raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
+                             f"non-uniform sampling: step {dt[i - 1]:.9g} s here, mean step {step:.9g} s "
+                             f"(mgs-recording/1 needs uniform sampling)")
+    return step
+
+
+def _check_abs(path: Path, data: np.ndarray, header: Sequence[str], cols: Sequence[int],
+               limit: float, unit: str) -> None:
+    block = np.abs(data[:, cols])
+    over = block > limit
+    if over.any():
+        row, j = np.argwhere(over)[0]
+        raise RecordingError(path, f"{_line_of_row(path, int(row))}, column {header[cols[j]]}",
+                             f"absurd value {float(data[row, cols[j]])!r} (|value| > {limit:g} {unit})")
+
+
+def _check_cover(path: Path, span: float, step: float, duration_s: float, n: int) -> None:
+    tol = max(1.001 * step, COVER_REL_TOL * duration_s)
+    if span < duration_s - tol:
+        raise RecordingError(path, "column t_s",
+                             f"meta.json says duration_s={duration_s:g} but {path.name} spans {span:.6g} s "
+                             f"({n} samples at {1 / step:.6g} Hz)")
+
+
+def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float]:
+    """The checked ImuTable of imu.csv data, and its sample step [s]."""
+    t = np.ascontiguousarray(data[:, 0])
+    acc = np.ascontiguousarray(data[:, 1:4])
+    gyro = np.ascontiguousarray(data[:, 4:7])
+    step = _check_time(path, t)
+    _check_abs(path, data, IMU_HEADER, (1, 2, 3), MAX_ABS_ACC, "m/s^2")  # (data in g is never absurd)
+    med = float(np.median(np.sqrt(np.einsum("ij,ij->i", acc, acc))))
+    if G_SUSPECT_MEDIAN[0] <= med <= G_SUSPECT_MEDIAN[1] and float(np.max(np.abs(acc))) <= G_SUSPECT_MAX:
+        raise RecordingError(path, "columns ax,ay,az",
+                             f"accelerometer looks like it is in g (median |a| = {med:.3g}, gravity should "
+                             f"read ~9.81); mgs-recording/1 needs m/s^2: multiply by 9.81")
+    g = np.clip(gyro, -1e6, 1e6)  # no overflow in the norm; the absurd check below reports such values
+    p99 = float(np.percentile(np.sqrt(np.einsum("ij,ij->i", g, g)), 99))
+    if DEG_SUSPECT_P99 < p99 <= math.degrees(MAX_ABS_GYRO):
+        raise RecordingError(path, "columns gx,gy,gz",
+                             f"gyroscope looks like deg/s (99th percentile |w| = {p99:.3g} > "
+                             f"{DEG_SUSPECT_P99:g} rad/s); mgs-recording/1 needs rad/s: multiply by pi/180")
+    _check_abs(path, data, IMU_HEADER, (4, 5, 6), MAX_ABS_GYRO, "rad/s")
+    return ImuTable(t, acc, gyro), step
+
+
+def read_imu_csv(path: str | os.PathLike[str]) -> ImuTable:
+    """Read and check an imu.csv (``t_s,ax,ay,az,gx,gy,gz``; s, m/s^2, rad/s).
+
+    Raises:
+        RecordingError: naming the file and line/column for any violation of mgs-recording/1.
+    """
+    p = Path(path)
+    return _imu_from_table(p, _read_table(p, IMU_HEADER))[0]
+
+
+def _read_voltage(path: Path, duration_s: float) -> tuple[np.ndarray, np.ndarray]:
+    data = _read_table(path, VOLTAGE_HEADER)
+    t = np.ascontiguousarray(data[:, 0])
+    v = np.ascontiguousarray(data[:, 1])
+    step = _check_time(path, t)
+    rate = 1.0 / step
+    if rate < MIN_VOLTAGE_RATE_HZ * (1 - RATE_REL_TOL):
+        raise RecordingError(path, "column t_s",
+                             f"sampled at {rate:.6g} Hz; mgs-recording/1 needs "
+                             f">= {MIN_VOLTAGE_RATE_HZ / 1e3:g} kHz")
+    _check_abs(path, data, VOLTAGE_HEADER, (1,), MAX_ABS_V, "V")
+    _check_cover(path, float(t[-1] - t[0]), step, duration_s, t.size)
+    return t, v
+
+
+def _read_arm(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    data = _read_table(path, ARM_HEADER)
+    t = np.ascontiguousarray(data[:, 0])
+    _check_time(path, t)
+    over = np.flatnonzero(np.abs(data[:, 1]) > MAX_ABS_ARM)
+    if over.size:
+        i = int(over[0])
+        raise RecordingError(path, f"{_line_of_row(path, i)}, column arm_angle_rad",
+                             f"|angle| = {abs(data[i, 1]):.6g} > 2 pi rad (degrees instead of radians?)")
+    return t, np.ascontiguousarray(data[:, 1])
+
+
+def read_recording(path: str | os.PathLike[str]) -> Recording:
+    """Read and check an mgs-recording/1 directory.
+
+    Args:
+        path: the recording directory (holding meta.json, voltage.csv, ...).
+
+    Returns:
+        The :class:`Recording` (times [s], voltage [V], IMU in m/s^2 and rad/s, arm angle [rad]).
+
+    Raises:
+        RecordingError: for anything that is not a valid recording; the one-line message names the
+            file and the key / line / column at fault.
+    """
+    d = Path(path)
+    if not d.exists():
+        raise RecordingError(d, "", "no such recording directory")
+    if not d.is_dir():
+        raise RecordingError(d, "", "not a directory (a recording is a directory holding meta.json, "
+                                    "voltage.csv, ...)")
+    meta_path = d / "meta.json"
+    meta = _load_meta_json(meta_path)
+    info = _parse_meta(meta_path, meta)
+    t, v = _read_voltage(d / "voltage.csv", info.duration_s)
+    imu = None
+    arm = None
+    if info.excitation == "imu":
+        assert info.imu_file is not None
+        imu_path = d / info.imu_file
+        if not imu_path.exists():
+            raise RecordingError(imu_path, "",
+                                 f"file is missing (meta.json key 'imu.file' names {info.imu_file!r})")
+        imu, imu_step = _imu_from_table(imu_path, _read_table(imu_path, IMU_HEADER))
+        _check_cover(imu_path, imu.span_s, imu_step, info.duration_s, imu.t_s.size)
+    elif (d / "arm.csv").exists():
+        arm = _read_arm(d / "arm.csv")
+    return Recording(excitation=info.excitation, load_ohm=info.load_ohm, duration_s=info.duration_s,
+                     t_s=t, v_load_V=v, benchtop=info.benchtop, imu=imu, arm=arm, label=info.label,
+                     meta=meta, path=d)

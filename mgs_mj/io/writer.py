@@ -1,0 +1,224 @@
+"""Writing mgs-recording/1 through :func:`~mgs_mj.io.atomic.atomic_dir`; the writer
+reads what it wrote back before committing it, so it never makes a recording the reader
+rejects."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    pass
+
+from mgs_mj.io.atomic import (
+    _atomic_file,
+    atomic_dir,
+)
+from mgs_mj.io.reader import (
+    read_imu_csv,
+    read_recording,
+)
+from mgs_mj.io.recording import (
+    _WRITE_BLOCK,
+    ARM_HEADER,
+    FORMAT,
+    IMU_HEADER,
+    VOLTAGE_HEADER,
+    ImuTable,
+    Recording,
+    RecordingError,
+)
+
+
+def _time_format(t: np.ndarray) -> str:
+    """%-format for times with enough significant digits that the step survives to ~1e-4."""
+    span = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    step = span / (t.size - 1) if t.size > 1 else 0.0
+    top = float(np.max(np.abs(t))) if t.size else 0.0
+    if not (step > 0 and math.isfinite(step) and math.isfinite(top)) or top == 0:
+        return "%.17g"
+    digits = math.ceil(math.log10(max(top / step, 1.0))) + 4
+    return f"%.{min(max(digits, 9), 17)}g"
+
+
+def _write_csv(f: Any, header: Sequence[str], columns: Sequence[np.ndarray], formats: Sequence[str]) -> None:
+    f.write(",".join(header) + "\n")
+    row = ",".join(formats) + "\n"
+    n = len(columns[0])
+    for start in range(0, n, _WRITE_BLOCK):
+        stop = start + _WRITE_BLOCK
+        block = np.column_stack([np.asarray(c[start:stop], dtype=np.float64) for c in columns])
+        f.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
+
+
+def _imu_columns(imu: ImuTable) -> tuple[list[np.ndarray], list[str]]:
+    cols = [imu.t_s, *imu.acc.T, *imu.gyro.T]
+    return cols, [_time_format(imu.t_s)] + ["%.9g"] * 6
+
+
+def write_imu_csv(path: str | os.PathLike[str], imu: ImuTable) -> None:
+    """Write `imu` as an imu.csv (``t_s,ax,ay,az,gx,gy,gz``; s, m/s^2, rad/s), atomically.
+
+    Raises:
+        RecordingError: if the table is not valid imu.csv content (checked on the written file
+            before it replaces `path`).
+    """
+    target = Path(path)
+    cols, fmts = _imu_columns(imu)
+    with _atomic_file(target) as (tmp, f):
+        _write_csv(f, IMU_HEADER, cols, fmts)
+        f.flush()
+        try:
+            read_imu_csv(tmp)
+        except RecordingError as e:
+            raise RecordingError(target, e.where, f"refusing to write: {e.problem}") from None
+
+
+_OWNED_KEYS = ("format", "excitation", "load_ohm", "duration_s", "benchtop", "imu", "label")
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return os.fspath(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
+def _meta_for(rec: Recording) -> dict[str, Any]:
+    meta: dict[str, Any] = {"format": FORMAT, "excitation": rec.excitation,
+                            "load_ohm": rec.load_ohm, "duration_s": rec.duration_s}
+    old_block = rec.meta.get(rec.excitation)
+    block = dict(old_block) if isinstance(old_block, dict) else {}
+    if rec.benchtop is not None:
+        block.update(freq_hz=rec.benchtop.freq_hz, amp_deg=rec.benchtop.amp_deg,
+                     arm_length_m=rec.benchtop.arm_length_m)
+    else:
+        block["file"] = "imu.csv"
+    meta[rec.excitation] = block
+    meta["label"] = rec.label
+    meta.update((k, v) for k, v in rec.meta.items() if k not in _OWNED_KEYS)
+    return meta
+
+
+def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: bool = True,
+                    extra: Callable[[Path], None] | None = None) -> Path:
+    """Write `rec` as an mgs-recording/1 directory at `path`, atomically (see :func:`atomic_dir`).
+
+    Writes meta.json (format, excitation, load_ohm, duration_s, the benchtop / imu block, label and
+    any other keys of ``rec.meta``), voltage.csv, imu.csv (imu) and arm.csv (when ``rec.arm``).
+    Values are printed with 9 significant digits, times with enough digits (9-17) that the step is
+    kept to ~1e-4. The result is read back before it is committed.
+
+    Args:
+        path: target directory. An existing one is replaced only if it is a recording (holds
+            meta.json) or empty; anything else is refused.
+        rec: the recording.
+        overwrite: if False, refuse (FileExistsError) when `path` exists.
+        extra: called with the temporary directory to add files (a summary) that are
+            committed together with the recording.
+
+    Returns:
+        The target path.
+
+    Raises:
+        RecordingError: if `rec` would not read back as a valid recording, or `path` holds
+            something other than a recording.
+        FileExistsError: `path` exists and overwrite is False.
+    """
+    if not isinstance(rec, Recording):
+        raise TypeError(f"write_recording needs a Recording, got {type(rec).__name__}")
+    target = Path(path)
+    if overwrite and os.path.lexists(target):
+        if not target.is_dir() or (any(target.iterdir()) and not (target / "meta.json").is_file()):
+            raise RecordingError(target, "", "exists and is not a recording directory; "
+                                             "refusing to replace it")
+    try:
+        meta_text = json.dumps(_meta_for(rec), indent=2, allow_nan=False, default=_json_default) + "\n"
+    except (TypeError, ValueError) as e:
+        raise RecordingError(target / "meta.json", "", f"cannot encode meta as strict JSON: {e}") from None
+    with atomic_dir(target, overwrite=overwrite) as tmp:
+        (tmp / "meta.json").write_text(meta_text, encoding="utf-8")
+        with open(tmp / "voltage.csv", "w", encoding="utf-8", newline="") as f:
+            _write_csv(f, VOLTAGE_HEADER, [rec.t_s, rec.v_load_V], [_time_format(rec.t_s), "%.9g"])
+        if rec.imu is not None:
+            cols, fmts = _imu_columns(rec.imu)
+            with open(tmp / "imu.csv", "w", encoding="utf-8", newline="") as f:
+                _write_csv(f, IMU_HEADER, cols, fmts)
+        if rec.arm is not None:
+            with open(tmp / "arm.csv", "w", encoding="utf-8", newline="") as f:
+                _write_csv(f, ARM_HEADER, list(rec.arm), [_time_format(rec.arm[0]), "%.9g"])
+        try:
+            read_recording(tmp)
+        except RecordingError as e:
+            raise RecordingError(e.path.replace(os.fspath(tmp), os.fspath(target)), e.where,
+                                 f"refusing to write: {e.problem}") from None
+        if extra is not None:
+            extra(tmp)
+    return target
+
+
+def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_load: np.ndarray, rate_hz: float,
+                             duration_s: float, extra: Callable[[Path], None] | None = None) -> Path:
+    """Write a recording too long to hold in memory, atomically.
+
+    ``head`` carries everything but the long voltage (meta, IMU table, arm trace) and a
+    short voltage prefix, with its own short ``duration_s``; it is written and read
+    back through :func:`write_recording` first, so everything it holds is validated,
+    and its meta.json then gets the full ``duration_s`` [s]. The full voltage ``v_load`` (an array
+    or a ``numpy.memmap``, sampled uniformly at ``rate_hz`` from t = 0) is then
+    streamed to voltage.csv block by block, its time column computed per block, so
+    memory stays flat however long the run. ``extra(tmp_dir)`` may add files (a
+    summary) before the directory is committed.
+    """
+    target = Path(path)
+    n = int(v_load.shape[0])
+    step = 1.0 / float(rate_hz)
+    if n < 2 or not math.isfinite(step) or step <= 0 or (n - 1) * step < duration_s * (1 - 1e-9) - step:
+        raise RecordingError(target / "voltage.csv", "", f"{n} samples at {rate_hz} Hz do not cover {duration_s} s")
+    t_fmt = _time_format(np.array([0.0, step, (n - 1) * step]))
+    with atomic_dir(target) as tmp:
+        write_recording(tmp / "head", head)
+        for name in ("meta.json", "imu.csv", "arm.csv"):
+            if (tmp / "head" / name).exists():
+                (tmp / "head" / name).rename(tmp / name)
+        shutil.rmtree(tmp / "head")
+        meta = json.loads((tmp / "meta.json").read_text(encoding="utf-8"))
+        meta["duration_s"] = float(duration_s)
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        with open(tmp / "voltage.csv", "w", encoding="utf-8", newline="") as f:
+            f.write(",".join(VOLTAGE_HEADER) + "\n")
+            row = f"{t_fmt},%.9g\n"
+            for start, v in _blocks(v_load, _WRITE_BLOCK):
+                if not np.all(np.isfinite(v)):
+                    bad = start + int(np.flatnonzero(~np.isfinite(v))[0])
+                    raise RecordingError(target / "voltage.csv", f"line {bad + 2}",
+                                         "refusing to write a non-finite voltage")
+                block = np.column_stack([(start + np.arange(v.size)) * step, v])
+                f.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
+        if extra is not None:
+            extra(tmp)
+    return target
+
+
+def _blocks(v: np.ndarray, size: int) -> Iterator[tuple[int, np.ndarray]]:
+    """(start, block) over ``v``; a memmap is read through its file, so its pages never
+    become resident memory of this process."""
+    n = int(v.shape[0])
+    if isinstance(v, np.memmap) and v.filename is not None:
+        with open(v.filename, "rb") as f:
+            f.seek(v.offset)
+            for start in range(0, n, size):
+                yield start, np.fromfile(f, dtype=v.dtype, count=min(size, n - start)).astype(np.float64)
+        return
+    for start in range(0, n, size):
+        yield start, np.asarray(v[start:start + size], dtype=np.float64)
