@@ -28,7 +28,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mgs_mj.motion import human  # noqa: E402
-from mgs_mj.studies.sweep import Imu, experiment_parser, experiment_sweep, grid  # noqa: E402
+from mgs_mj.studies.experiment import experiment_parser, experiment_sweep  # noqa: E402
+from mgs_mj.studies.spec import Imu, grid  # noqa: E402
 
 PAPER = ("paper (Section V, Figs. 10-13): jogging about 500 uW on average, the most consistent; walking at "
          "2.5 and 3.5 mph often zero, with a large spread between subjects")

@@ -17,7 +17,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from mgs_mj.studies.sweep import Bench, experiment_parser, experiment_sweep, format_rows, grid  # noqa: E402
+from mgs_mj.cli.sweep import format_rows  # noqa: E402
+from mgs_mj.studies.experiment import experiment_parser, experiment_sweep  # noqa: E402
+from mgs_mj.studies.spec import Bench, grid  # noqa: E402
 
 FREQS = (0.8, 0.91, 1.1, 1.25)
 AMPS = (12.5, 18.0, 25.0)

@@ -32,7 +32,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mgs_mj.motion import human  # noqa: E402
-from mgs_mj.studies.sweep import Imu, experiment_parser, experiment_sweep, grid  # noqa: E402
+from mgs_mj.studies.experiment import experiment_parser, experiment_sweep  # noqa: E402
+from mgs_mj.studies.spec import Imu, grid  # noqa: E402
 
 MIX_H = {"sleep": 8.0, "still_real": 10.25, "office_real": 4.0, "slow_walk": 1.0, "fast_walk": 0.5, "jog": 0.25}
 KINETRON_J = 0.600

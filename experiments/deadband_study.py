@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mgs_mj.motion import human  # noqa: E402
-from mgs_mj.studies.sweep import treadmill_study  # noqa: E402
+from mgs_mj.studies.experiment import treadmill_study  # noqa: E402
 
 DEADBANDS = (0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
 

@@ -39,6 +39,7 @@ from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params
 from mgs_mj.sim.reference import ReferenceSolverError
 from mgs_mj.sim.simulate import SimulationError
+from mgs_mj.studies.executor import open_executor
 
 WEAK = ((1.1, 25.0), (1.25, 18.0), (1.0, 35.0))
 STRONG = ((1.25, 25.0), (1.5, 18.0), (1.5, 25.0), (2.0, 18.0))
@@ -298,10 +299,13 @@ def main(argv: list[str] | None = None) -> int:
               f"({r['diagnose_s']:.0f} s)", flush=True)
 
     if args.workers > 1 and len(todo) > 1:
-        with cf.ProcessPoolExecutor(args.workers) as ex:
+        ex, close = open_executor(args.workers)
+        try:
             futs = {ex.submit(_job, (s, str(out))): s for s in todo}
             for f in cf.as_completed(futs):
                 report(futs[f], f.result)
+        finally:
+            close()
     else:
         for s in todo:
             report(s, lambda s=s: _job((s, str(out))))

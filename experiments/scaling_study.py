@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.optimize import curve_fit  # noqa: E402
 
-from mgs_mj.studies.sweep import treadmill_study  # noqa: E402
+from mgs_mj.studies.experiment import treadmill_study  # noqa: E402
 
 SCALES = (0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.5)
 

@@ -32,7 +32,6 @@ to fine and derivative-free, on a chi^2 whose floors are first widened
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import itertools
 import math
@@ -56,6 +55,7 @@ from mgs_mj.diagnose.compare import (
 from mgs_mj.diagnose.effects import Effect, Model
 from mgs_mj.diagnose.features import Feature
 from mgs_mj.params import Params
+from mgs_mj.studies.executor import open_executor
 
 N_FIT = 3
 """Effects refined after screening (the best by their grid)."""
@@ -157,7 +157,7 @@ class Evaluator:
         self.steps = steps
         self.workers = max(1, int(workers))
         self._cache: dict[tuple, dict[str, Feature] | None] = {}
-        self._pool = cf.ProcessPoolExecutor(self.workers) if self.workers > 1 else None
+        self._pool, self._close = open_executor(self.workers) if self.workers > 1 else (None, None)
         self.n_runs = 0
         tables = self._tables([Model(base)], self.rows, steps)[0]
         if any(t is None for t in tables):
@@ -167,9 +167,9 @@ class Evaluator:
 
     def close(self) -> None:
         """Shut the worker pool down."""
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        if self._close is not None:
+            self._close()
+            self._pool = self._close = None
 
     def __enter__(self) -> Evaluator:
         return self

@@ -12,7 +12,8 @@ from mgs_mj.motion import human
 from mgs_mj.motion.excitation import BenchExcitation, inertial_torque, rest_angle
 from mgs_mj.params import Params
 from mgs_mj.physics.bound import damper_power, harvester_bound
-from mgs_mj.studies.sweep import Bench, Imu, grid, run_sweep
+from mgs_mj.studies.spec import Bench, Imu, grid
+from mgs_mj.studies.sweep import run_sweep
 
 
 def _reference_power(exc, p: Params, b_e: float, duration: float) -> float:

@@ -20,18 +20,9 @@ from mgs_mj import cli
 from mgs_mj.io.recording import ImuTable
 from mgs_mj.io.writer import write_imu_csv
 from mgs_mj.params import ParamsError
-from mgs_mj.studies.sweep import (
-    OUTPUTS,
-    RESULTS_NAME,
-    Bench,
-    Imu,
-    ResultsTable,
-    RunSpec,
-    grid,
-    input_key,
-    read_results,
-    run_sweep,
-)
+from mgs_mj.studies.spec import Bench, Imu, RunSpec, grid, input_key
+from mgs_mj.studies.sweep import run_sweep
+from mgs_mj.studies.table import OUTPUTS, RESULTS_NAME, ResultsTable, read_results
 
 NUMBERS = [c for c in OUTPUTS if c not in ("wall_s", "bound_key")]
 
@@ -199,7 +190,8 @@ def test_dask_cluster_equals_local(tmp_path):
 
 _SCRIPT = textwrap.dedent("""
     import sys
-    from mgs_mj.studies.sweep import Bench, grid, run_sweep
+    from mgs_mj.studies.spec import Bench, grid
+    from mgs_mj.studies.sweep import run_sweep
     specs = grid([Bench(f, a) for f in (1.1, 1.25) for a in (18.0, 25.0)], (550.0, 1200.0), ("hybrid",),
                  {"deadband_deg": [5.0, 10.0]}, duration_s=4.0)
     run_sweep(specs, sys.argv[1], workers=2, progress=False)
