@@ -22,7 +22,7 @@ cases already there (resumable).
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
+import concurrent.futures
 import hashlib
 import json
 import math
@@ -302,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
         ex, close = open_executor(args.workers)
         try:
             futs = {ex.submit(_job, (s, str(out))): s for s in todo}
-            for f in cf.as_completed(futs):
+            for f in concurrent.futures.as_completed(futs):
                 report(futs[f], f.result)
         finally:
             close()

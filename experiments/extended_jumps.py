@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mgs_mj.motion.excitation import BenchExcitation  # noqa: E402
-from mgs_mj.physics import layout as L  # noqa: E402
+from mgs_mj.physics import layout  # noqa: E402
 from mgs_mj.sim.simulate import run  # noqa: E402
 
 SETTINGS = [(1.25, 25.0), (1.5, 30.0), (1.75, 30.0), (2.0, 35.0), (2.5, 40.0)]
@@ -39,14 +39,14 @@ def main() -> None:
     for f, a in SETTINGS:
         r = run(BenchExcitation(f, a), duration_s=args.duration)
         j = r.jumps
-        n_ext = int(j[:, L.J_EXT].sum()) if r.n_jumps else 0
-        rows.append((f, a, r.n_jumps, n_ext, r.mean_jump_energy_J, float(j[:, L.J_WIND].mean()) if r.n_jumps else 0))
+        n_ext = int(j.extended.sum())
+        rows.append((f, a, r.n_jumps, n_ext, r.mean_jump_energy_J, float(j.spring_work_J.mean()) if r.n_jumps else 0))
         print(f"{f:8.2f} {a:8.1f} {r.n_jumps:6d} {n_ext:9d} {r.mean_jump_energy_J * 1e6:8.1f} "
               f"{rows[-1][5] * 1e6:11.1f}")
         if plain is None and r.n_jumps and n_ext == 0:
             plain = (r, j[1] if r.n_jumps > 1 else j[0], f, a)
         if extended is None and n_ext:
-            extended = (r, j[np.flatnonzero(j[:, L.J_EXT])[0]], f, a)
+            extended = (r, j[np.flatnonzero(j.extended)[0]], f, a)
     np.savetxt(args.out / "extended_jumps.csv", np.array(rows), delimiter=",",
                header="freq_hz,amp_deg,n_jumps,n_extended,mean_jump_energy_J,mean_rewound_J", comments="")
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -55,12 +55,12 @@ def main() -> None:
             ax.set_title(f"no {title} in these settings")
             continue
         r, jump, f, a = item
-        t0 = jump[L.J_T0]
+        t0 = jump[layout.J_T0]
         i0 = int((t0 - 0.01) * r.voltage_rate_hz)
         v = r.v_load[i0:i0 + int(0.25 * r.voltage_rate_hz)]
         ax.plot(1e3 * (np.arange(v.size) / r.voltage_rate_hz - 0.01), v, lw=0.6)
-        ax.set_title(f"{title}: {f:g} Hz, {a:g} deg, {jump[L.J_E] * 1e6:.0f} uJ to the load, "
-                     f"{jump[L.J_WIND] * 1e6:.0f} uJ rewound during it")
+        ax.set_title(f"{title}: {f:g} Hz, {a:g} deg, {jump[layout.J_E] * 1e6:.0f} uJ to the load, "
+                     f"{jump[layout.J_WIND] * 1e6:.0f} uJ rewound during it")
         ax.set_ylabel("load voltage [V]")
     axes[1].set_xlabel("time from jump start [ms]")
     fig.tight_layout()

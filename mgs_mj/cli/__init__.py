@@ -198,7 +198,7 @@ def format_summary(result, what: str) -> str:
     """The short human summary printed after a run."""
     a = result.audit
     mj = result.mean_jump_energy_J
-    jumps = (f"{result.n_jumps} ({int(result.jumps[:, 5].sum())} extended), mean {mj * 1e6:.1f} uJ to the load"
+    jumps = (f"{result.n_jumps} ({int(result.jumps.extended.sum())} extended), mean {mj * 1e6:.1f} uJ to the load"
              if result.n_jumps else "none")
     return "\n".join([
         f"mgs-mj {what}, {result.load_ohm:g} ohm, {result.params.damping}, {result.duration_s:g} s",

@@ -77,26 +77,14 @@ import numpy as np
 from numba import njit
 
 from mgs_mj.control.stepper_motor import X_MISSED, X_THD, ArmLoad, StepperMotor
-from mgs_mj.motion.excitation import BenchExcitation, rest_angle, swing_arm_inertial
+from mgs_mj.motion.excitation import BenchExcitation, rest_angle
 from mgs_mj.params import Params
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 from mgs_mj.physics.generator import load_voltage as _load_voltage
 from mgs_mj.sim import model as mdl
-from mgs_mj.sim.coupling import (
-    I_K,
-    I_NTR,
-    I_TREVERY,
-    T_FX,
-    T_FY,
-    T_SIZE,
-    T_WDZ,
-    TR_SIZE,
-    coupling_arrays,
-    disableflags_view,
-    mj_step_c,
-    run_steps,
-)
-from mgs_mj.sim.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP, energy_audit, guard_message, joint_addresses
+from mgs_mj.sim.coupling import I_K, I_NTR, I_TREVERY
+from mgs_mj.sim.loop import Coupled, fill_bench_excitation
+from mgs_mj.sim.simulate import DEFAULT_ROTOR_SUBSTEP, DEFAULT_TIMESTEP
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before dm_control: headless, no glfw warning
 
@@ -144,33 +132,17 @@ class Physics(mujoco.Physics):
 
     def _couple(self, params: Params, motor: StepperMotor, dt: float, rotor_substep: float) -> None:
         m, d = self.model.ptr, self.data.ptr
-        addr, ff_mass = joint_addresses(m, d, (mdl.ARM_JOINT,))
-        self._m, self._d, self._dt = m, d, dt
-        self._mj_step, self._dflags = mj_step_c(), disableflags_view(m)
-        self._dflags_base = int(self._dflags[0])
+        self._rig = rig = Coupled(m, d, params, (mdl.ARM_JOINT,), load_ohm=RESET_LOAD_OHM, timestep=dt,
+                                  rotor_substep=rotor_substep, buffers=False)
+        self._d, self._dt, self._S, self._P = d, dt, rig.S, rig.P
         self._params, self.motor = params, motor
-        self._arm = addr[mdl.ARM_JOINT]
-        self._weight = addr["weight"]
-        acc, gyro = int(m.sensor(mdl.ACC_SENSOR).adr[0]), int(m.sensor(mdl.GYRO_SENSOR).adr[0])
-        self._obs_ix = np.array([*self._arm, *self._weight, acc, gyro], dtype=np.int64)
-        self._ints, self._cf = coupling_arrays(addr, (mdl.ARM_JOINT,), acc, gyro, 1, ff_mass, dt)
-        self._P = L.pack_params(params, RESET_LOAD_OHM, rotor_substep)
-        self._S = L.initial_state(0.0)
-        self.arm_load = _arm_load(m, d, float(ff_mass[0]) - float(m.dof_armature[self._arm[1]]), params.g_m_s2)
+        arm = rig.addr[mdl.ARM_JOINT]
+        self._obs_ix = np.array([*arm, *rig.weight_adr, *rig.sensor_adr], dtype=np.int64)
+        self.arm_load = _arm_load(m, d, float(rig.ff_mass[0]) - float(m.dof_armature[arm[1]]), params.g_m_s2)
         self._mx = motor.initial_state()
         self.rest_angle = rest_angle(BenchExcitation(0.0, 0.0), params)
-        self._jlog = np.zeros((256, L.J_SIZE))
-        self._table = np.zeros((2, T_SIZE))
         self._target = 0.0
-        self._pack_args()
         self.start_episode(self.rest_angle)
-
-    def _pack_args(self) -> None:
-        """run_steps' array arguments (voltage and trace logs off: empty buffers)."""
-        m, d = self._m, self._d
-        self._args = (self._table, self._ints, self._cf, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint,
-                      m.dof_frictionloss, d.sensordata, self._S, self._P, np.zeros(0), self._jlog,
-                      np.zeros((0, TR_SIZE)), self._dflags)
 
     # ---- episode and drive ------------------------------------------------------------
     def copy(self, share_model: bool = False) -> Physics:
@@ -186,20 +158,19 @@ class Physics(mujoco.Physics):
     def start_episode(self, weight_angle: float) -> None:
         """Mechanism and motor to the starting state, the weight at rest at
         ``weight_angle`` [rad] mid-window (call inside ``reset_context``)."""
-        self._S[:] = L.initial_state(weight_angle)
-        self._d.qpos[self._weight[0]] = weight_angle
-        self._d.qvel[self._weight[1]] = 0.0
+        rig = self._rig
+        rig.place_weight(weight_angle)
         self._mx[:] = self.motor.initial_state()
         self._target = 0.0
-        self._ints[I_K] = self._ints[I_NTR] = 0
-        self._dflags[0] = self._dflags_base
-        self._jlog[:] = 0.0
-        self._P[L.P_RL] = RESET_LOAD_OHM
+        rig.ints[I_K] = rig.ints[I_NTR] = 0
+        rig.dflags[0] = rig.dflags_base
+        rig.jlog[:] = 0.0
+        self._P[layout.P_RL] = RESET_LOAD_OHM
 
     def set_drive(self, target_rad: float, load_ohm: float) -> None:
         """Stepper target angle [rad] and load resistance [ohm] from the next step on."""
         self._target = float(target_rad)
-        self._P[L.P_RL] = float(load_ohm)
+        self._P[layout.P_RL] = float(load_ohm)
 
     def step(self, nstep: int = 1) -> None:
         """Advance ``nstep`` physics steps: the motor over them, then MuJoCo and the hook."""
@@ -207,24 +178,18 @@ class Physics(mujoco.Physics):
             self._advance(int(nstep))
 
     def _advance(self, n: int) -> None:
-        if self._table.shape[0] < n + 1:
-            self._table = np.zeros((n + 1, T_SIZE))
-            self._pack_args()
-        table, p, S, ints = self._table, self._params, self._S, self._ints
-        self.motor.advance(self._mx, self._target, n, self._dt, self.arm_load, out=table[1:n + 1, :3])
-        rows = table[1:n + 1]
-        fx, fy, _, wdz = swing_arm_inertial(rows[:, 0], rows[:, 1], rows[:, 2], p.arm_length_m, p.g_m_s2)
-        rows[:, T_FX], rows[:, T_FY], rows[:, T_WDZ] = fx, fy, wdz
+        rig = self._rig
+        rows = rig.rows(n)
+        self.motor.advance(self._mx, self._target, n, self._dt, self.arm_load, out=rows[:, :3])
+        fill_bench_excitation(rows, self._params)
         # MuJoCo computes sensors only in a step ending at a multiple of I_TREVERY: the
         # last one of this call, whose sensors are the IMU observation (no trace kept)
-        ints[I_TREVERY] = ints[I_K] + n
-        run_steps(self._mj_step, self._m._address, self._d._address, n, False, True, *self._args)
-        if int(S[L.S_NJ]) > self._jlog.shape[0] // 2:
-            self._jlog = np.concatenate([self._jlog, np.zeros_like(self._jlog)])
-            self._pack_args()
-        if S[L.S_FAIL] or not math.isfinite(S[L.S_PHID] + S[L.S_BETA] + self._mx[X_THD]):
-            self._dflags[0] = self._dflags_base  # run_steps stopped early: sensors back on
-            raise control.PhysicsError(guard_message(S, self._d, self._dt, self.energy_audit(), math.inf))
+        rig.ints[I_TREVERY] = rig.ints[I_K] + n
+        rig.steps(n, False, True)
+        S = self._S
+        if S[layout.S_FAIL] or not math.isfinite(S[layout.S_PHID] + S[layout.S_BETA] + self._mx[X_THD]):
+            rig.dflags[0] = rig.dflags_base  # run_steps stopped early: sensors back on
+            raise control.PhysicsError(rig.problem(math.inf))
 
     # ---- observations -------------------------------------------------------------------
     def _snapshot(self) -> np.ndarray:
@@ -301,15 +266,15 @@ class Physics(mujoco.Physics):
 
     def load_energy_J(self) -> float:
         """Energy delivered to the load this episode [J] (a float)."""
-        return float(self._S[L.S_ELOAD])
+        return float(self._S[layout.S_ELOAD])
 
     def jump_log(self) -> np.ndarray:
-        """The completed jumps so far, columns of ``mechanism.layout.J_*`` (a copy)."""
-        return self._jlog[: int(self._S[L.S_NJ])].copy()
+        """The completed jumps so far, columns of ``physics.layout.JUMP_COLUMNS`` (a copy)."""
+        return self._rig.jumps()
 
     def energy_audit(self) -> dict[str, float]:
         """The testbench's energy audit of the episode so far [J]."""
-        return energy_audit(self._S, self._P, float(self._d.qvel[self._weight[1]]))
+        return self._rig.audit()
 
 
 class HarvestTask(base.Task):
@@ -409,21 +374,30 @@ def rollout(env: control.Environment, policy: Callable[[Any], Any]) -> dict[str,
     return out
 
 
+# where _observe writes each observation: looked up by name in OBSERVATIONS
+_AT = {name: sl.start for name, sl in OBS_SLICES.items()}
+_O_ARM, _O_ARMD, _O_ACC, _O_GYRO = _AT["arm_angle"], _AT["arm_rate"], _AT["housing_acc"], _AT["housing_gyro"]
+_O_PHI, _O_PHID = _AT["weight_angle"], _AT["weight_rate"]
+_O_EDGE, _O_OFFSET = _AT["rectifier_edge"], _AT["backlash_offset"]
+_O_WIND, _O_ALPHAD, _O_V, _O_E = _AT["spring_wind"], _AT["rotor_speed"], _AT["load_voltage"], _AT["harvested_energy"]
+_O_NJ, _O_FIELD, _O_MISSED = _AT["jumps"], _AT["motor_command"], _AT["missed_steps"]
+
+
 @njit(cache=True)
 def _observe(out, qpos, qvel, sensordata, S, P, mx, ix, field):
-    """Fill ``out`` with the observations in ``OBSERVATIONS`` order (``field``: the
+    """Fill ``out`` with the observations at the offsets of ``OBS_SLICES`` (``field``: the
     motor's field angle, passed in so this compiled function calls nothing outside
     the modules whose source keys the numba cache)."""
-    out[0], out[1] = qpos[ix[_IX_AQ]], qvel[ix[_IX_AV]]
+    out[_O_ARM], out[_O_ARMD] = qpos[ix[_IX_AQ]], qvel[ix[_IX_AV]]
     for i in range(3):
-        out[2 + i] = sensordata[ix[_IX_ACC] + i]
-        out[5 + i] = sensordata[ix[_IX_GYRO] + i]
-    out[8], out[9] = qpos[ix[_IX_WQ]], qvel[ix[_IX_WV]]
-    out[10], out[11] = S[L.S_EDGE], S[L.S_PHI] - S[L.S_C]
-    out[12], out[13] = S[L.S_BETA] - P[L.P_ETA2] * S[L.S_ALPHA], S[L.S_ALPHAD]
-    out[14] = _load_voltage(S[L.S_ALPHA], S[L.S_ALPHAD], S[L.S_I], P)
-    out[15], out[16] = S[L.S_ELOAD], S[L.S_NJ]
-    out[17], out[18] = field, mx[X_MISSED]
+        out[_O_ACC + i] = sensordata[ix[_IX_ACC] + i]
+        out[_O_GYRO + i] = sensordata[ix[_IX_GYRO] + i]
+    out[_O_PHI], out[_O_PHID] = qpos[ix[_IX_WQ]], qvel[ix[_IX_WV]]
+    out[_O_EDGE], out[_O_OFFSET] = S[layout.S_EDGE], S[layout.S_PHI] - S[layout.S_C]
+    out[_O_WIND], out[_O_ALPHAD] = S[layout.S_BETA] - P[layout.P_ETA2] * S[layout.S_ALPHA], S[layout.S_ALPHAD]
+    out[_O_V] = _load_voltage(S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], P)
+    out[_O_E], out[_O_NJ] = S[layout.S_ELOAD], S[layout.S_NJ]
+    out[_O_FIELD], out[_O_MISSED] = field, mx[X_MISSED]
 
 
 def _arm_load(m: mj.MjModel, d: mj.MjData, inertia: float, g: float) -> ArmLoad:

@@ -19,8 +19,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mgs_mj.diagnose import effects as fx
 from mgs_mj.diagnose.compare import ACCURATE, GAIN_GRID, Measured, describe_location, locate, measure, residuals
+from mgs_mj.diagnose.effects import CATALOGUE, by_id
 from mgs_mj.diagnose.fit import (
     DETECT_MIN_DCHI2,
     HOLDOUT_MIN_GAIN,
@@ -111,7 +111,7 @@ class Diagnosis:
 
 
 def _effect_info(effect_id: str) -> dict[str, str]:
-    e = fx.by_id(effect_id)
+    e = by_id(effect_id)
     return {"title": e.title, "level": e.level, "signature": e.signature, "source": e.source}
 
 
@@ -202,7 +202,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     for r in rejected:
         say(f"rejected {r.name}: {r.reason}")
     measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
-    chosen = fx.CATALOGUE if effects is None else [fx.by_id(e) for e in effects]
+    chosen = CATALOGUE if effects is None else [by_id(e) for e in effects]
     cands = [e.for_baseline(base) for e in chosen]
     if not any(m.spec.kind == "imu" for m in measured):
         cands = [e for e in cands if not e.imu_only]

@@ -18,11 +18,9 @@ import numpy as np
 from mgs_mj.io.reader import read_recording
 from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
 from mgs_mj.motion.excitation import BenchExcitation
-from mgs_mj.sim import coupling as plugin
+from mgs_mj.sim import coupling
+from mgs_mj.sim.coupling import TRACE_COLUMNS
 from mgs_mj.sim.simulate import Result
-
-TRACE_COLUMNS = ("t_s", "drive_rad", "phi_rad", "phid_rad_s", "beta_rad", "alpha_rad", "alphad_rad_s",
-                 "edge", "load_energy_J", "acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "gyro_z")
 
 
 def to_recording(result: Result, label: str = "") -> Recording:
@@ -35,7 +33,7 @@ def to_recording(result: Result, label: str = "") -> Recording:
         tr = result.trace
         return Recording(excitation="benchtop", benchtop=BenchtopSpec(exc.freq_hz, exc.amp_deg,
                                                                             result.params.arm_length_m),
-                         arm=(tr[:, plugin.TR_T], tr[:, plugin.TR_DRIVE]), **common)
+                         arm=(tr[:, coupling.TR_T], tr[:, coupling.TR_DRIVE]), **common)
     return Recording(excitation="imu", imu=ImuTable(exc.t_s - exc.t_s[0], exc.acc, exc.gyro), **common)
 
 
@@ -101,8 +99,8 @@ def simulated_imu(result: Result) -> ImuTable:
     sample extrapolated).
     """
     tr = result.trace[1:]
-    t = tr[:, plugin.TR_T] - result.timestep
-    cols = np.r_[plugin.TR_ACC:plugin.TR_ACC + 3, plugin.TR_GYRO:plugin.TR_GYRO + 3]
+    t = tr[:, coupling.TR_T] - result.timestep
+    cols = np.r_[coupling.TR_ACC:coupling.TR_ACC + 3, coupling.TR_GYRO:coupling.TR_GYRO + 3]
     data = tr[:, cols]
     first = data[0] - (data[1] - data[0]) * t[0] / (t[1] - t[0])
     t, data = np.r_[0.0, t], np.vstack([first, data])

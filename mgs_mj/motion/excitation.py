@@ -22,6 +22,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from mgs_mj.params import Params
+from mgs_mj.physics.weight import inertial_load
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,4 +113,6 @@ def inertial_torque(excitation: Excitation, params: Params, t: np.ndarray | floa
                     phi: np.ndarray | float) -> np.ndarray:
     """Inertial torque on the weight of ``params`` about its axis, A of eq. (5) [N m]."""
     fx, fy, _, wdz = excitation.inertial(t, params)
-    return params.m_kg * params.L_m * (fx * np.sin(phi) - fy * np.cos(phi)) - params.J_w * wdz
+    args = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (fx, fy, wdz, phi)))
+    A = inertial_load(params.m_kg * params.L_m, params.J_w, *args)
+    return A if np.ndim(t) or np.ndim(phi) else float(A[0])

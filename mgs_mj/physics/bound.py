@@ -40,6 +40,7 @@ from scipy.optimize import minimize_scalar
 
 from mgs_mj.motion.excitation import Excitation, rest_angle
 from mgs_mj.params import Params
+from mgs_mj.physics.weight import specific_force_torque
 
 BOUND_DT = 2e-4
 """Integration step of the bound [s]."""
@@ -72,7 +73,7 @@ def _integrate(fx: np.ndarray, fy: np.ndarray, wdz: np.ndarray, dt: float, mL: f
     damp = 1.0 + dt * (b_m + b_e) / J
     slip = dt * T_c / J
     for k in range(fx.size):
-        drive = w + dt * ((mL * (fx[k] * math.sin(phi) - fy[k] * math.cos(phi))) / J - wdz[k])
+        drive = w + dt * (specific_force_torque(mL, fx[k], fy[k], phi) / J - wdz[k])
         if drive > slip:
             w = (drive - slip) / damp
         elif drive < -slip:

@@ -59,9 +59,27 @@ S_SIZE = 29
 FAIL_NONFINITE, FAIL_OVERSPEED = 1.0, 2.0
 MAX_ROTOR_RAD_S = 6000.0     # ~57,000 rpm: 6x the nominal peak; beyond it the run is unphysical
 
-# jump log columns
-J_T0, J_T1, J_E, J_PEAK, J_WIND, J_EXT = range(6)
-J_SIZE = 6
+# ---- jump log: one row per completed spring jump ------------------------------------
+JUMP_COLUMNS = ("start_s", "end_s", "energy_J", "peak_rotor_rad_s", "spring_work_J", "extended")
+"""start and end time [s], energy to the load [J], peak |rotor rate| [rad/s], net work the
+rectifier did on the spring during the jump [J] (negative: the weight rewound it less
+than the jump released), extended jump 0/1."""
+J_T0, J_T1, J_E, J_PEAK, J_WIND, J_EXT = (JUMP_COLUMNS.index(c) for c in (
+    "start_s", "end_s", "energy_J", "peak_rotor_rad_s", "spring_work_J", "extended"))
+J_SIZE = len(JUMP_COLUMNS)
+
+
+class JumpLog(np.ndarray):
+    """The jump log as an (n, J_SIZE) float array whose columns are also named
+    attributes (``log.energy_J``, ``log.start_s``, ...: the names of JUMP_COLUMNS)."""
+
+    def __new__(cls, rows: np.ndarray) -> JumpLog:
+        return np.asarray(rows, dtype=float).reshape(-1, J_SIZE).view(cls)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name in JUMP_COLUMNS:
+            return np.asarray(self)[:, JUMP_COLUMNS.index(name)]
+        raise AttributeError(name)
 
 # jump detector constants (shared with the reference integrator's definition)
 JUMP_QUIET_RAD_S = 5.0       # rotor "quiet" below this speed [rad/s]

@@ -30,7 +30,6 @@ from __future__ import annotations
 import ctypes
 import functools
 import glob
-import math
 import os
 
 import mujoco
@@ -39,7 +38,9 @@ from numba import njit
 
 from mgs_mj.physics.layout import P_J, P_L, P_M, S_ALPHA, S_ALPHAD, S_BETA, S_EDGE, S_ELOAD, S_FAIL, S_PHI, S_T
 from mgs_mj.physics.step import mechanism_step, weight_band
+from mgs_mj.physics.weight import inertial_load
 
+MAX_DRIVE_JOINTS = 3         # the arm pivot, or the IMU base's two slides and yaw
 # ints slots: qpos / dof addresses of the joints the hook touches, sensors, counters
 I_WQ, I_WV, I_RQ, I_RV, I_BQ, I_BV = 0, 1, 2, 3, 4, 5
 I_ACC, I_GYRO = 6, 7         # sensordata addresses of the accelerometer and gyro
@@ -48,17 +49,33 @@ I_K = 9                      # steps taken (counter)
 I_NTR = 10                   # trace rows in the current buffer (counter)
 I_ND = 11                    # number of drive joints, then (qpos adr, dof adr) each
 I_DRIVE = 12
-I_SIZE = I_DRIVE + 6
+I_SIZE = I_DRIVE + 2 * MAX_DRIVE_JOINTS
 # cf slots: feed-forward inertia of each drive joint, then the rigid step
-C_FF, C_DT = 0, 3
-# drive-table columns: per drive joint (q, v, a), then the excitation of eq. (5)
-T_FX, T_FY, T_WDZ = 9, 10, 11
-T_SIZE = 12
-# trace columns
-TR_T, TR_DRIVE, TR_PHI, TR_PHID, TR_BETA, TR_ALPHA, TR_ALPHAD, TR_EDGE, TR_ELOAD = range(9)
-TR_ACC, TR_GYRO = 9, 12
-TR_SIZE = 15
+C_FF, C_DT = 0, MAX_DRIVE_JOINTS
+
+# The drive table: one row per rigid step. Per drive joint its position, velocity and
+# acceleration (q [m or rad], v, a), then the excitation of eq. (5) at the weight's
+# axis: specific force f_x, f_y [m/s^2] and housing angular acceleration wd_z [rad/s^2].
+DRIVE_SLOTS = ("q", "v", "a")
+TABLE_COLUMNS = (*(f"drive{j}_{x}" for j in range(MAX_DRIVE_JOINTS) for x in DRIVE_SLOTS), "f_x", "f_y", "wd_z")
+T_FX, T_FY, T_WDZ = (TABLE_COLUMNS.index(c) for c in ("f_x", "f_y", "wd_z"))
+T_SIZE = len(TABLE_COLUMNS)
+
+
+def table_column(joint: int, slot: str) -> int:
+    """Drive-table column of drive joint ``joint``'s ``slot`` ("q", "v" or "a")."""
+    return TABLE_COLUMNS.index(f"drive{joint}_{slot}")
+
+
+# The decimated state trace (trace.npz "trace"): SI units, IMU columns in the housing frame.
+TRACE_COLUMNS = ("t_s", "drive_rad", "phi_rad", "phid_rad_s", "beta_rad", "alpha_rad", "alphad_rad_s",
+                 "edge", "load_energy_J", "acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "gyro_z")
+(TR_T, TR_DRIVE, TR_PHI, TR_PHID, TR_BETA, TR_ALPHA, TR_ALPHAD, TR_EDGE, TR_ELOAD, TR_ACC, TR_GYRO) = (
+    TRACE_COLUMNS.index(c) for c in ("t_s", "drive_rad", "phi_rad", "phid_rad_s", "beta_rad", "alpha_rad",
+                                     "alphad_rad_s", "edge", "load_energy_J", "acc_x", "gyro_x"))
+TR_SIZE = len(TRACE_COLUMNS)
 POST, PRE = 1, 2
+N_SLOTS = len(DRIVE_SLOTS)
 
 
 @njit(cache=True)
@@ -69,8 +86,7 @@ def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint,
     if flags & POST:
         prev = table[row - 1]
         phi0 = S[S_PHI]
-        A = (P[P_M] * P[P_L] * (prev[T_FX] * math.sin(phi0) - prev[T_FY] * math.cos(phi0))
-             - P[P_J] * prev[T_WDZ])
+        A = inertial_load(P[P_M] * P[P_L], P[P_J], prev[T_FX], prev[T_FY], prev[T_WDZ], phi0)
         tau_mech = qfrc_applied[wv] + qfrc_constraint[wv]
         mechanism_step(S, P, qpos[wq], qvel[wv], A, tau_mech, cf[C_DT], vlog, jlog)
         ints[I_K] += 1
@@ -81,8 +97,9 @@ def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint,
         cur = table[row]
         for j in range(ints[I_ND]):
             qa, va = ints[I_DRIVE + 2 * j], ints[I_DRIVE + 2 * j + 1]
-            qpos[qa], qvel[va] = cur[3 * j], cur[3 * j + 1]
-            qfrc_applied[va] = cf[C_FF + j] * cur[3 * j + 2]
+            col = N_SLOTS * j
+            qpos[qa], qvel[va] = cur[col], cur[col + 1]
+            qfrc_applied[va] = cf[C_FF + j] * cur[col + 2]
         bias, fl = weight_band(S, P)
         qfrc_applied[wv] = bias
         frictionloss[wv] = fl
@@ -118,7 +135,7 @@ def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], ac
     ints[I_ND] = len(drive)
     for j, name in enumerate(drive):
         ints[I_DRIVE + 2 * j], ints[I_DRIVE + 2 * j + 1] = addr[name]
-    cf = np.zeros(4)
+    cf = np.zeros(C_DT + 1)
     cf[C_FF:C_FF + len(drive)] = ff_mass
     cf[C_DT] = dt
     return ints, cf

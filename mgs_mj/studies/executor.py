@@ -4,7 +4,7 @@ parent (a killed job leaves no orphans), or a Dask cluster's executor."""
 
 from __future__ import annotations
 
-import concurrent.futures as cf
+import concurrent.futures
 import os
 import sys
 from collections.abc import Callable
@@ -35,7 +35,8 @@ def _pool_worker(parent_pid: int) -> None:
     warm_worker()
 
 
-def open_executor(workers: int | None = None, cluster: str | None = None) -> tuple[cf.Executor, Callable[[], None]]:
+def open_executor(workers: int | None = None,
+                  cluster: str | None = None) -> tuple[concurrent.futures.Executor, Callable[[], None]]:
     """An executor and the function that closes it.
 
     Args:
@@ -59,5 +60,5 @@ def open_executor(workers: int | None = None, cluster: str | None = None) -> tup
     n = workers or len(os.sched_getaffinity(0))
     if n < 1:
         raise ValueError(f"workers must be >= 1, got {n}")
-    pool = cf.ProcessPoolExecutor(max_workers=n, initializer=_pool_worker, initargs=(os.getpid(),))
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=n, initializer=_pool_worker, initargs=(os.getpid(),))
     return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)

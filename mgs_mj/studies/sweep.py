@@ -27,7 +27,7 @@ tables instead of bench sinusoids; ``--cluster tcp://HOST:PORT`` runs on Dask).
 
 from __future__ import annotations
 
-import concurrent.futures as cf
+import concurrent.futures
 import dataclasses
 import math
 import os
@@ -174,7 +174,7 @@ def _execute(table: ResultsTable, todo: list[RunSpec], built: dict[str, Params],
              for row in table.rows.values() if row.get("bound_key")}  # bounds of finished rows
     executor, close = open_executor(workers, cluster)
     try:
-        futures: dict[cf.Future, tuple[str, Any]] = {}
+        futures: dict[concurrent.futures.Future, tuple[str, Any]] = {}
         for bk in dict.fromkeys(bound_of.values()):
             if bk not in known:
                 spec = next(s for s in todo if bound_of[s.key] == bk)
@@ -182,7 +182,7 @@ def _execute(table: ResultsTable, todo: list[RunSpec], built: dict[str, Params],
         for s in todo:
             futures[executor.submit(simulate_spec, s, keep_dir)] = ("run", s)
         waiting: list[tuple[RunSpec, dict[str, float]]] = []
-        for fut in cf.as_completed(futures):
+        for fut in concurrent.futures.as_completed(futures):
             kind, what = futures.pop(fut)
             try:
                 out = fut.result()

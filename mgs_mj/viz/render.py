@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 
 CAMERAS = ("overview", "closeup", "both")
 MSAA_SAMPLES = 0
@@ -84,7 +84,7 @@ class RunTrace:
 
     Attributes:
         scene: "benchtop" or "wrist".
-        trace: trace.npz rows; :meth:`col` gives a column by its name in ``runs.TRACE_COLUMNS``.
+        trace: trace.npz rows; :meth:`col` gives a column by its name in ``sim.coupling.TRACE_COLUMNS``.
         jumps: spring jumps, columns ``mechanism.layout.J_*``.
         t_v, v_load: load-voltage sample times [s] and voltage [V] from the recording.
     """
@@ -121,7 +121,7 @@ class RunTrace:
             params = Params.nominal()
         return cls(path=path, scene="benchtop" if rec.excitation == "benchtop" else "wrist", label=rec.label,
                    params=params, load_ohm=rec.load_ohm, trace=trace, columns=columns,
-                   jumps=jumps.reshape(-1, L.J_SIZE), t_v=np.asarray(rec.t_s), v_load=np.asarray(rec.v_load_V),
+                   jumps=jumps.reshape(-1, layout.J_SIZE), t_v=np.asarray(rec.t_s), v_load=np.asarray(rec.v_load_V),
                    summary=summary)
 
     def col(self, name: str) -> np.ndarray:
@@ -160,8 +160,8 @@ class RunTrace:
 
 def slowmo_windows(jumps: np.ndarray, margin_s: float = SLOWMO_MARGIN_S) -> np.ndarray:
     """(start, end) [s] of the slow-motion span around each jump."""
-    jumps = np.asarray(jumps).reshape(-1, L.J_SIZE)
-    return np.column_stack([jumps[:, L.J_T0] - margin_s, jumps[:, L.J_T1] + margin_s])
+    jumps = np.asarray(jumps).reshape(-1, layout.J_SIZE)
+    return np.column_stack([jumps[:, layout.J_T0] - margin_s, jumps[:, layout.J_T1] + margin_s])
 
 
 def frame_times(t_lo: float, t_hi: float, fps: float, jumps: np.ndarray | None = None,
@@ -322,7 +322,7 @@ class _Overlay:
         title = (f"voltage +/-{self.vmax:.2g} V, last {window:.2g} s", f"+/-{self.vmax:.2g} V, {window:.2g} s")
         d.text((self.boxes[0][0], 2), self._fit(title, self.boxes[0][2]), font=self.font, fill=_DIM)
         run, lh, x0 = self.run, self.fs + 3, max(4, panel.shape[1] // 100)
-        jumps = int(np.sum(run.jumps[:, L.J_T0] <= t))
+        jumps = int(np.sum(run.jumps[:, layout.J_T0] <= t))
         lines = [(f"t = {t:.3f} s", _FG),
                  (f"load {run.voltage(t):+.3f} V", _C_VOLT),
                  (f"power {_si(run.mean_power(t - dt, t), 'W')}", _C_VOLT),

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 
 PLOT_BINS = 2000
 """Time bins of the voltage and power plots (min/max envelope, mean power per bin)."""
@@ -125,7 +125,7 @@ def _time_series(rec: Any, run: Any) -> Any:
         axes[2].set_ylabel("spring [deg]")
         axes[2].legend(loc="upper left", fontsize=8)
         for ax in axes:
-            for t0 in run.jumps[:, L.J_T0]:
+            for t0 in run.jumps[:, layout.J_T0]:
                 ax.axvline(t0, color="0.6", lw=0.7, ls=":")
     tc, lo, hi, p = _binned(t, v, rec.load_ohm)
     ax_v, ax_p, ax_e = axes[-3:]
@@ -157,8 +157,8 @@ def _jump_energies(jumps: np.ndarray) -> Any:
     ax = fig.subplots()
     if jumps.shape[0]:
         n = np.arange(1, jumps.shape[0] + 1)
-        ext = jumps[:, L.J_EXT] > 0
-        e = jumps[:, L.J_E] * 1e6
+        ext = jumps[:, layout.J_EXT] > 0
+        e = jumps[:, layout.J_E] * 1e6
         ax.bar(n[~ext], e[~ext], color="C0", label="jump")
         if ext.any():
             ax.bar(n[ext], e[ext], color="C3", label="extended jump")
@@ -201,9 +201,10 @@ def _jump_table(jumps: np.ndarray) -> str:
         return ""
     head = "<tr><th>#</th><th>start [s]</th><th>duration [ms]</th><th>energy [uJ]</th>" \
            "<th>peak rotor [rad/s]</th><th>spring work [uJ]</th><th>extended</th></tr>"
-    rows = "".join(f"<tr><td>{i + 1}</td><td>{r[L.J_T0]:.4f}</td><td>{(r[L.J_T1] - r[L.J_T0]) * 1e3:.1f}</td>"
-                   f"<td>{r[L.J_E] * 1e6:.2f}</td><td>{r[L.J_PEAK]:.0f}</td><td>{r[L.J_WIND] * 1e6:.2f}</td>"
-                   f"<td>{'yes' if r[L.J_EXT] else 'no'}</td></tr>" for i, r in enumerate(jumps))
+    lo = layout
+    rows = "".join(f"<tr><td>{i + 1}</td><td>{r[lo.J_T0]:.4f}</td><td>{(r[lo.J_T1] - r[lo.J_T0]) * 1e3:.1f}</td>"
+                   f"<td>{r[lo.J_E] * 1e6:.2f}</td><td>{r[lo.J_PEAK]:.0f}</td><td>{r[lo.J_WIND] * 1e6:.2f}</td>"
+                   f"<td>{'yes' if r[lo.J_EXT] else 'no'}</td></tr>" for i, r in enumerate(jumps))
     return f"<details><summary>jump table ({jumps.shape[0]} jumps)</summary><table>{head}{rows}</table></details>"
 
 
@@ -214,7 +215,7 @@ def still_times(run: Any) -> list[tuple[float, str]]:
     out = [(float(tt[early][np.argmax(np.abs(drive[early]))]), "widest swing early in the run")]
     if run.jumps.shape[0]:
         j = run.jumps[0]
-        out.append((float(j[L.J_T0] + 0.25 * (j[L.J_T1] - j[L.J_T0])), "during the first spring jump"))
+        out.append((float(j[layout.J_T0] + 0.25 * (j[layout.J_T1] - j[layout.J_T0])), "during the first spring jump"))
     out.append((float(tt[-1]), "end of the run"))
     return out
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mgs_mj.params import Params
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 from mgs_mj.physics.generator import (
     detent_energy,
     detent_torque,
@@ -21,7 +21,7 @@ from mgs_mj.physics.spring import spring_energy
 
 def _P(**kw):
     load = kw.pop("load_ohm", 1200.0)
-    return L.pack_params(Params.nominal().replace(**kw), load, 2.5e-6)
+    return layout.pack_params(Params.nominal().replace(**kw), load, 2.5e-6)
 
 
 def _spin(P, alpha, alphad, beta, t_end, h, i=0.0):
@@ -44,10 +44,10 @@ def test_detent_energy_is_the_potential_of_the_detent_torque():
 def test_lossless_rotor_conserves_spring_rotor_detent_energy():
     P = _P(b_gt_Nms=0.0, load_ohm=1e15)
     beta = 6.0  # wound past the detent: the rotor runs
-    e0 = spring_energy(beta, 0.0, P[L.P_K], P[L.P_ETA2]) + rotor_energy(0.0, 0.0, 0.0, P)
+    e0 = spring_energy(beta, 0.0, P[layout.P_K], P[layout.P_ETA2]) + rotor_energy(0.0, 0.0, 0.0, P)
     a, ad, i, _ = _spin(P, 0.0, 0.0, beta, 0.01, 2.5e-6)
     assert abs(ad) > 100  # it did run
-    e1 = spring_energy(beta, a, P[L.P_K], P[L.P_ETA2]) + rotor_energy(a, ad, i, P)
+    e1 = spring_energy(beta, a, P[layout.P_K], P[layout.P_ETA2]) + rotor_energy(a, ad, i, P)
     assert abs(e1 - e0) / e0 < 1e-8
 
 
@@ -55,9 +55,9 @@ def test_lossless_rotor_conserves_spring_rotor_detent_energy():
 def test_one_release_books_every_joule(ext):
     P = _P(**ext)
     beta = 5.7
-    e0 = spring_energy(beta, 0.0, P[L.P_K], P[L.P_ETA2]) + rotor_energy(0.0, 0.0, 0.0, P)
+    e0 = spring_energy(beta, 0.0, P[layout.P_K], P[layout.P_ETA2]) + rotor_energy(0.0, 0.0, 0.0, P)
     a, ad, i, (e_load, e_coil, e_mech, _) = _spin(P, 0.0, 0.0, beta, 0.2, 2.5e-6)
-    e1 = spring_energy(beta, a, P[L.P_K], P[L.P_ETA2]) + rotor_energy(a, ad, i, P)
+    e1 = spring_energy(beta, a, P[layout.P_K], P[layout.P_ETA2]) + rotor_energy(a, ad, i, P)
     assert e_load > 30e-6  # a real jump
     assert abs(e0 - e1 - e_load - e_coil - e_mech) < 1e-6 * e0
     if not ext:  # the resistive divider of eq. (14)
@@ -68,7 +68,7 @@ def test_spring_work_quadrature_is_exact_for_a_fixed_rotor():
     P = _P(I_gt_kg_m2=1e6)  # a rotor too heavy to move
     _, _, _, _, _, _, w = rotor_rk4(0.0, 0.0, 0.0, 1.0, 2.0, 0.5, P)
     # integral of k (beta0 + 2 t) d(beta) over beta 1 -> 2 with the rotor still
-    assert math.isclose(w, P[L.P_K] * (2.0**2 - 1.0**2) / 2, rel_tol=1e-6)
+    assert math.isclose(w, P[layout.P_K] * (2.0**2 - 1.0**2) / 2, rel_tol=1e-6)
 
 
 def test_load_voltage_is_the_divider_of_the_emf():

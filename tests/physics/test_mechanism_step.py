@@ -6,38 +6,38 @@ import numpy as np
 import pytest
 
 from mgs_mj.params import Params
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 from mgs_mj.physics.step import mechanism_step, weight_band
 
 
 def _wind(load_ohm, rate=0.5, t_end=20.0, dt=5e-4):
     """Turn the weight steadily at ``rate`` [rad/s]; return (S, jlog, vlog)."""
     p = Params.nominal()
-    P = L.pack_params(p, load_ohm, 2.5e-5)
-    S = L.initial_state(0.0)
-    jlog = np.zeros((64, L.J_SIZE))
+    P = layout.pack_params(p, load_ohm, 2.5e-5)
+    S = layout.initial_state(0.0)
+    jlog = np.zeros((64, layout.J_SIZE))
     vlog = np.zeros(int(t_end / 5e-5) + 10)
     phi = 0.0
     for _ in range(int(t_end / dt)):
         phi += rate * dt
         mechanism_step(S, P, phi, rate, 0.0, 0.0, dt, vlog, jlog)
-    return S, jlog[: int(S[L.S_NJ])], vlog[: int(S[L.S_NEXTV])], P
+    return S, jlog[: int(S[layout.S_NJ])], vlog[: int(S[layout.S_NEXTV])], P
 
 
 def test_first_release_when_the_spring_beats_the_detent():
     """Quasi-static winding: the rotor breaks away once eta2 tau_s ~ T_D (eq. (9), (11))."""
     S, jumps, _, P = _wind(1200.0)
     assert len(jumps) >= 2
-    beta_break = P[L.P_TD] / (P[L.P_ETA2] * P[L.P_K])          # spring end at break-away
-    phi_break = math.radians(5.0) + P[L.P_ETA1] * beta_break    # half the deadband, then wind
-    assert jumps[0, L.J_T0] == pytest.approx(phi_break / 0.5, rel=0.02)
+    beta_break = P[layout.P_TD] / (P[layout.P_ETA2] * P[layout.P_K])          # spring end at break-away
+    phi_break = math.radians(5.0) + P[layout.P_ETA1] * beta_break    # half the deadband, then wind
+    assert jumps[0, layout.J_T0] == pytest.approx(phi_break / 0.5, rel=0.02)
 
 
 @pytest.mark.parametrize("load_ohm", [550.0, 1200.0])
 def test_energy_per_spring_jump_is_about_90_uJ(load_ohm):
     """Section III A: ~90 uJ per spring jump over 500-1500 ohm (here +-15 %)."""
     _, jumps, _, _ = _wind(load_ohm)
-    e = jumps[:, L.J_E]
+    e = jumps[:, layout.J_E]
     assert np.all(np.abs(e / 90e-6 - 1) < 0.15), e
 
 
@@ -46,17 +46,17 @@ def test_step_energy_books_close_and_voltage_is_logged_at_20_kHz():
     # the spring's input equals what went to load, coil, rotor loss, and storage
     from mgs_mj.physics.generator import rotor_energy
     from mgs_mj.physics.spring import spring_energy
-    stored = spring_energy(S[L.S_BETA], S[L.S_ALPHA], P[L.P_K], P[L.P_ETA2]) + rotor_energy(
-        S[L.S_ALPHA], S[L.S_ALPHAD], S[L.S_I], P)
-    out = S[L.S_ELOAD] + S[L.S_ECOIL] + S[L.S_ERV] + stored
-    assert abs(S[L.S_WSPR] - out) < 1e-6 * S[L.S_WSPR]
+    stored = spring_energy(S[layout.S_BETA], S[layout.S_ALPHA], P[layout.P_K], P[layout.P_ETA2]) + rotor_energy(
+        S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], P)
+    out = S[layout.S_ELOAD] + S[layout.S_ECOIL] + S[layout.S_ERV] + stored
+    assert abs(S[layout.S_WSPR] - out) < 1e-6 * S[layout.S_WSPR]
     assert len(vlog) == int(round(10.0 / 5e-5)) + 1
     assert np.max(np.abs(vlog)) > 1.0  # volts during a jump (model-notes: 1.7-3.7 V peak)
     # the voltage samples carry the load energy: sum(v^2/R) dt ~ E_load
-    assert np.sum(vlog**2) / 1200.0 * 5e-5 == pytest.approx(S[L.S_ELOAD], rel=0.02)
+    assert np.sum(vlog**2) / 1200.0 * 5e-5 == pytest.approx(S[layout.S_ELOAD], rel=0.02)
 
 
 def test_weight_band_is_free_inside_the_window():
-    P = L.pack_params(Params.nominal(), 1200.0, 2.5e-5)
-    S = L.initial_state(0.0)
-    assert weight_band(S, P) == (0.0, P[L.P_TC])
+    P = layout.pack_params(Params.nominal(), 1200.0, 2.5e-5)
+    S = layout.initial_state(0.0)
+    assert weight_band(S, P) == (0.0, P[layout.P_TC])

@@ -21,7 +21,7 @@ class ConstantLoad:
     def __init__(self, fx: float = 0.0, fy: float = G, wd_z: float = 0.0):
         self.f = (fx, fy, 0.0, wd_z)
 
-    def inertial(self, t):
+    def inertial(self, t, rig=None):
         return self.f
 
 

@@ -6,7 +6,7 @@ import pytest
 from mgs_mj.io.runs import simulated_imu
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params, ParamsError
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 from mgs_mj.sim.simulate import run
 
 FREQS = (0.8, 0.91, 1.1, 1.25)
@@ -132,10 +132,10 @@ def test_extended_jumps_need_more_than_the_bench_grid():
     appear and are counted once the arm swings harder."""
     mild = run(BenchExcitation(1.25, 25.0), duration_s=20.0)
     hard = run(BenchExcitation(2.0, 35.0), duration_s=20.0)
-    assert mild.n_jumps > 5 and mild.jumps[:, L.J_EXT].sum() == 0
-    assert hard.jumps[:, L.J_EXT].sum() >= hard.n_jumps // 2 > 0
+    assert mild.n_jumps > 5 and mild.jumps[:, layout.J_EXT].sum() == 0
+    assert hard.jumps[:, layout.J_EXT].sum() >= hard.n_jumps // 2 > 0
     # an extended jump lasts as long or longer and delivers more than a plain one
-    assert hard.jumps[hard.jumps[:, L.J_EXT] == 1, L.J_E].mean() > mild.jumps[:, L.J_E].mean()
+    assert hard.jumps[hard.jumps[:, layout.J_EXT] == 1, layout.J_E].mean() > mild.jumps[:, layout.J_E].mean()
 
 
 @pytest.mark.slow
@@ -161,4 +161,4 @@ def test_same_whole_jumps_as_the_reference_at_weak_excitation():
     assert ours.n_jumps == len(ref.jumps) > 0
     # and each within one drive period of the reference's (a release may fall on the
     # neighbouring stroke: break-away is a threshold crossing)
-    np.testing.assert_allclose(ours.jumps[:, L.J_T0], [j[0] for j in ref.jumps], atol=1 / 1.25)
+    np.testing.assert_allclose(ours.jumps[:, layout.J_T0], [j[0] for j in ref.jumps], atol=1 / 1.25)

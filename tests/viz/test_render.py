@@ -15,7 +15,7 @@ import pytest
 
 from mgs_mj.io.runs import write_run
 from mgs_mj.motion.excitation import BenchExcitation, ImuExcitation
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 from mgs_mj.sim.model import load_model
 from mgs_mj.sim.simulate import run
 from mgs_mj.viz.render import RenderUnavailable, RunRenderer, RunTrace, frame_times, render_run_video, slowmo_windows
@@ -71,7 +71,7 @@ def test_frames_are_not_blank(bench):
 def test_weight_moves_in_closeup_where_physics_puts_it(bench):
     """Two close-up frames with the arm at the same angle and phi > 20 deg apart differ only at the
     housing, mostly where the weight's sector sits in either frame (projected from the model)."""
-    t1, t2, gap = _same_drive_pair(bench, bench.jumps[0, L.J_T0] - 0.05)
+    t1, t2, gap = _same_drive_pair(bench, bench.jumps[0, layout.J_T0] - 0.05)
     assert np.degrees(gap) > 20
     with RunRenderer(bench, 640, 480, "closeup") as r:
         f1, f2 = (r.frame(t, 1 / 30)[:r.view_height].astype(int) for t in (t1, t2))

@@ -17,7 +17,7 @@ from PIL import Image
 from mgs_mj.cli import main
 from mgs_mj.io.runs import write_run
 from mgs_mj.motion.excitation import BenchExcitation
-from mgs_mj.physics import layout as L
+from mgs_mj.physics import layout
 from mgs_mj.sim.simulate import run
 from mgs_mj.viz.render import RunTrace
 from mgs_mj.viz.report import STILL_SIZE, still_times, write_report
@@ -86,7 +86,7 @@ def test_run_report_shows_the_summary_numbers(run_dir):
 def test_one_still_is_during_a_jump(run_dir):
     trace = RunTrace.load(run_dir)
     times = [t for t, _ in still_times(trace)]
-    inside = [(j[L.J_T0] <= t <= j[L.J_T1]) for t in times for j in trace.jumps]
+    inside = [(j[layout.J_T0] <= t <= j[layout.J_T1]) for t in times for j in trace.jumps]
     assert any(inside)
 
 

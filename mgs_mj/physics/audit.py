@@ -1,0 +1,34 @@
+"""The energy audit of a run (docs/model.md, "Energy audit"), from the mechanism state.
+
+Work of the inertial load on the weight = weight viscous + Coulomb losses + rotor
+losses + coil and load energy + change in stored energy (weight kinetic, spring,
+rotor kinetic and detent). Two coupling terms are reported but kept out of the
+balance, so any coupling error shows in ``closure_rel``: ``ratchet_J`` (the work the
+weight did on the ratchet, from MuJoCo's constraint torque) and ``spring_in_J`` (the
+work the rectifier did on the spring, from the rotor integration).
+"""
+
+import numpy as np
+
+from mgs_mj.physics import layout
+from mgs_mj.physics.generator import rotor_energy
+from mgs_mj.physics.spring import spring_energy
+
+
+def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
+    """The audit of state ``S`` with parameters ``P`` and weight rate ``phid`` [rad/s]; energies in J."""
+    ke_w = 0.5 * P[layout.P_J] * phid * phid
+    e_spring = spring_energy(S[layout.S_BETA], S[layout.S_ALPHA], P[layout.P_K], P[layout.P_ETA2])
+    e_rotor = rotor_energy(S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], P)
+    stored = ke_w + e_spring + e_rotor
+    mech = S[layout.S_EWV] + S[layout.S_EWC] + S[layout.S_ERV]
+    w_in = S[layout.S_WIN]
+    residual = w_in - (mech + S[layout.S_ELOAD] + S[layout.S_ECOIL] + stored)
+    return {
+        "work_in_J": float(w_in), "load_J": float(S[layout.S_ELOAD]), "coil_J": float(S[layout.S_ECOIL]),
+        "mechanical_losses_J": float(mech), "stored_change_J": float(stored),
+        "weight_viscous_J": float(S[layout.S_EWV]), "weight_coulomb_J": float(S[layout.S_EWC]),
+        "rotor_viscous_J": float(S[layout.S_ERV]), "ratchet_J": float(S[layout.S_WRAT]),
+        "spring_in_J": float(S[layout.S_WSPR]),
+        "closure_rel": float(abs(residual) / w_in) if w_in > 0 else 0.0,
+    }

@@ -1,0 +1,40 @@
+"""The oscillating weight, eq. (5), and where each of its terms is computed.
+
+    J phidd = A(t, phi) - b_m phid - T_c sgn(phid) - s tau_s / eta1   (s = 1 against a ratchet edge)
+
+    A = m L (f_x sin phi - f_y cos phi) - J wd_z                        (the inertial load)
+
+with J = I + m L^2, f_x, f_y the in-plane specific force at the weight's axis and
+wd_z the housing's angular acceleration (the excitation's ``inertial(t, rig)``).
+
+Where each term lives (one place each):
+
+* ``m``, ``L``, ``I`` (so J): the MJCF body ``weight`` in ``models/common/housing.xml``,
+  overwritten from :class:`~mgs_mj.params.Params` by :func:`mgs_mj.sim.model.load_model`;
+* ``A``: MuJoCo itself, because the housing is moved as the drive prescribes and the
+  weight feels the resulting inertial load; :func:`inertial_load` below is the same A
+  in closed form, used to book its work in the energy audit and by the bound;
+* ``b_m``: the damping of the MJCF joint ``weight_hinge`` (from Params, by ``load_model``);
+* ``T_c`` and the ratchet reaction ``tau_s / eta1``: MuJoCo's friction constraint on
+  ``weight_hinge``, given each step the band of
+  :func:`mgs_mj.physics.rectifier.ratchet_band` (through :func:`mgs_mj.physics.step.weight_band`).
+
+The scipy reference (:mod:`mgs_mj.sim.reference`) writes eq. (5) out again on purpose:
+it is the independent check of this split.
+"""
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def specific_force_torque(m_L: float, fx, fy, phi):
+    """m L (f_x sin phi - f_y cos phi): the specific force's torque on the weight [N m]
+    (m_L = m L [kg m]; scalars or arrays)."""
+    return m_L * (fx * np.sin(phi) - fy * np.cos(phi))
+
+
+@njit(cache=True)
+def inertial_load(m_L: float, J: float, fx, fy, wdz, phi):
+    """A of eq. (5) [N m]: the specific force's torque less J wd_z (J = I + m L^2 [kg m^2])."""
+    return specific_force_torque(m_L, fx, fy, phi) - J * wdz

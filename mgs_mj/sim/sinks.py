@@ -1,0 +1,64 @@
+"""Where a run's voltage and trace go: memory (the default) or raw float64 files on
+disk (long runs: memory stays flat)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from mgs_mj.sim.coupling import (
+    TR_SIZE,
+)
+
+
+class MemorySink:
+    """Keeps the voltage and the trace in memory (the default)."""
+
+    def __init__(self) -> None:
+        self._v: list[np.ndarray] = []
+        self._tr: list[np.ndarray] = []
+
+    def add(self, v: np.ndarray, trace_rows: np.ndarray) -> None:
+        """Take a chunk of voltage samples [V] and trace rows (copied)."""
+        self._v.append(v.copy())
+        self._tr.append(trace_rows.copy())
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(voltage, trace) so far."""
+        return np.concatenate(self._v), np.concatenate(self._tr).reshape(-1, TR_SIZE)
+
+
+class DiskSink:
+    """Streams the voltage and the trace to raw float64 files in ``directory`` (for
+    long runs: memory stays flat); ``arrays()`` returns read-only memory maps."""
+
+    def __init__(self, directory: str | Path) -> None:
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self._files = {name: open(self.directory / f"{name}.f64", "wb") for name in ("voltage", "trace")}
+        self._n = {"voltage": 0, "trace": 0}
+
+    def add(self, v: np.ndarray, trace_rows: np.ndarray) -> None:
+        """Append a chunk of voltage samples [V] and trace rows."""
+        for name, arr in (("voltage", v), ("trace", trace_rows)):
+            self._files[name].write(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+            self._files[name].flush()
+            self._n[name] += arr.shape[0]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(voltage, trace) so far, memory-mapped."""
+        def mm(name, shape):
+            if shape[0] == 0:
+                return np.zeros(shape)
+            return np.memmap(self.directory / f"{name}.f64", dtype=np.float64, mode="r", shape=shape)
+        return mm("voltage", (self._n["voltage"],)), mm("trace", (self._n["trace"], TR_SIZE))
+
+
+def peak_memory_mib() -> float:
+    """Peak resident memory of this process so far [MiB]."""
+    import resource
+
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return kb / 1024.0 if sys.platform != "darwin" else kb / 2**20
