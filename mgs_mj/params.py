@@ -1,7 +1,7 @@
 """The one parameters object of mgs-mj.
 
 Defaults come from ``data/nominal-params.json`` (Table I of the paper, the values it
-leaves out, and the Phi_max correction; see ``../shared/model-notes.md``). Every
+leaves out, and the Phi_max correction; see ``docs/model.md``). Every
 field is SI and named as the paper names it. ``Params.from_file`` and
 ``Params.replace`` accept any subset of overrides; an unknown key, a non-finite or a
 non-physical value raises :class:`ParamsError` naming it.

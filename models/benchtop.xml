@@ -4,7 +4,7 @@
      World: z up, gravity 9.81 m/s^2. The arm swings about the pivot axis (world y);
      "arm_pivot" = 0 hangs straight down. The housing's z axis is parallel to the
      pivot (so the weight turns in the plane of the swing) and its y axis points from
-     the housing to the pivot (model-notes.md: at rest the weight hangs at -90 deg).
+     the housing to the pivot (docs/model.md: at rest the weight hangs at -90 deg).
 
      The stepper is a kinematic drive: each step the hook sets the arm to the
      stepper's rotor trajectory (mgs_mj/stepper.py: the commanded sinusoid, quantised

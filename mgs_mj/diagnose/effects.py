@@ -185,7 +185,7 @@ CATALOGUE: tuple[Effect, ...] = (
            (EffectParam("k_Nm_per_rad", "N m/rad", 0.4, 2.5, 0.2, relative=True),),
            "break-away energy (T_D/eta2)^2/(2k): pulse energy and pulse interval scale together as 1/k; "
            "detent ringing unchanged",
-           "not given in the paper (calibrated, model-notes.md)"),
+           "not given in the paper (calibrated, docs/model.md)"),
     Effect("detent_torque", "a maximum detent torque off its nominal value", "both",
            (EffectParam("T_D_Nm", "N m", 0.4, 2.5, 0.15, relative=True),),
            "pulse energy and interval scale as T_D^2, the detent ringing frequency as sqrt(T_D)",
@@ -194,7 +194,7 @@ CATALOGUE: tuple[Effect, ...] = (
            (EffectParam("Phi_max_Vs", "V s", 0.4, 2.5, 0.15, relative=True),),
            "stronger electrical damping: slower rotor (lower frequency at the peak), shorter pulses, "
            "pulse timing unchanged",
-           "Table I prints 7.0e-3 V s, the project uses 7.0e-4 (model-notes.md)"),
+           "Table I prints 7.0e-3 V s, the project uses 7.0e-4 (docs/model.md)"),
     Effect("coil_inductance", "coil inductance (neglected in the paper)", "waveform",
            (EffectParam("L_coil_H", "H", 0.0, 1.0, 0.1, 0.02),),
            "current lags the EMF at the 0.5-1 kHz peak: less electrical damping, lower peak voltage at "

@@ -1,7 +1,7 @@
 """Excitations: what drives the housing, as the inertial load on the weight.
 
 Both kinds give, at any time t [s], the planar inputs of eq. (5) in the housing
-frame (model-notes.md, "Frames and the inertial load"):
+frame (docs/model.md, "Frames and the inertial load"):
 
     f_x, f_y   specific force at the weight's axis [m/s^2] (raw accelerometer),
     w_z        housing angular rate about the weight's axis [rad/s] (raw gyro),
@@ -56,7 +56,7 @@ class BenchExcitation:
 def swing_arm_inertial(th, thd, thdd, arm_length_m: float, g_m_s2: float) -> tuple[np.ndarray, ...]:
     """(f_x, f_y, w_z, wd_z) at the weight's axis of a housing at ``arm_length_m`` on an
     arm at angle th [rad], rate thd [rad/s] and acceleration thdd [rad/s^2] from the
-    downward vertical (model-notes.md): f_x = R thdd + g sin th, f_y = R thd^2 + g cos th,
+    downward vertical (docs/model.md): f_x = R thdd + g sin th, f_y = R thd^2 + g cos th,
     w_z = thd, wd_z = thdd."""
     return arm_length_m * thdd + g_m_s2 * np.sin(th), arm_length_m * thd**2 + g_m_s2 * np.cos(th), thd, thdd
 

@@ -108,7 +108,7 @@ def pack_params(params: Params, load_ohm: float, rotor_substep_s: float,
 
 
 def initial_state(phi0: float) -> np.ndarray:
-    """Start state (model-notes.md): weight at rest at ``phi0`` mid-window, spring
+    """Start state (docs/model.md): weight at rest at ``phi0`` mid-window, spring
     relaxed, rotor at rest in the detent well at alpha = 0."""
     S = np.zeros(S_SIZE)
     S[S_PHI] = S[S_C] = phi0

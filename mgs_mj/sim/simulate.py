@@ -140,8 +140,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         duration_s: simulated time [s], > 0 (an IMU table must cover it).
         timestep: MuJoCo rigid-body step [s].
         rotor_substep: largest RK4 sub-step of the rotor, eq. (12) [s].
-        voltage_rate_hz: least load-voltage sample rate [Hz] (rounded up to a whole
-            number of rotor sub-steps per sample).
+        voltage_rate_hz: load-voltage sample rate [Hz] (samples on the exact grid
+            k / voltage_rate_hz, linear between rotor sub-steps).
         trace_rate_hz: rate of the decimated state trace [Hz].
         stepper: the arm's stepper (bench only); None drives the exact sinusoid.
         progress: called with the completed fraction after each chunk.

@@ -1,6 +1,6 @@
 <!-- The watch housing with the Kinetron MGS inside, included by benchtop.xml and wrist.xml.
 
-     Housing frame (model-notes.md): z along the oscillating weight's axis, x and y in
+     Housing frame (docs/model.md): z along the oscillating weight's axis, x and y in
      the plane it turns in. The weight's centre of mass sits at L (cos phi, sin phi),
      phi = joint "weight_hinge" (rad, relative to the housing).
 

@@ -89,7 +89,7 @@ def test_imu_observations_are_of_the_last_physics_step():
 
 def test_load_voltage_is_the_emf_share_of_the_rotor_speed():
     """|v| <= R_l / (R_c + R_l) p Phi |alphad| (eq. (14) with |sin| <= 1), and the
-    jumps reach volts (model-notes: 1.7-3.7 V at the load)."""
+    jumps reach volts (docs/model.md: 1.7-3.7 V at the load)."""
     env = mgs_env.load(time_limit=8.0, random=0)
     out = mgs_env.rollout(env, tracking.SinusoidDrive(1.25, 25.0, env.control_timestep()))
     p = Params.nominal()

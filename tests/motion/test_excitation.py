@@ -10,7 +10,7 @@ RIG = Params.nominal()  # the 0.5-m arm, g = 9.81 m/s^2
 
 def test_bench_inertial_closed_form_matches_finite_differences():
     """f = R thdd x_h + R thd^2 y_h + g (sin th, cos th): check against the housing's
-    position differentiated numerically (model-notes.md frames)."""
+    position differentiated numerically (docs/model.md frames)."""
     e = BenchExcitation(1.1, 25.0)
     t = np.linspace(0.1, 1.0, 7)
     h = 1e-4

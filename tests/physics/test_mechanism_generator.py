@@ -106,7 +106,7 @@ def test_detent_well_frequency_matches_mujoco_dcmotor_cogging():
     """MuJoCo's native cogging torque and eq. (11) ring at the same well frequency."""
     P = _P(b_gt_Nms=0.0, load_ohm=1e15)
     a0 = 0.01
-    w_theory = math.sqrt(2 * 7 * 1.1e-5 / 5.5e-11)  # ~1673 rad/s, the ~266 Hz of model-notes
+    w_theory = math.sqrt(2 * 7 * 1.1e-5 / 5.5e-11)  # ~1673 rad/s, the ~266 Hz of docs/model.md
     t_half = math.pi / w_theory
     a_ours, _, _, _ = _spin(P, a0, 0.0, 0.0, t_half, 2e-6)
     a_mj, _ = _mujoco_spin(1e12, 1e-12, 1.1e-5, a0, 0.0, t_half)

@@ -51,7 +51,7 @@ def test_step_energy_books_close_and_voltage_is_logged_at_20_kHz():
     out = S[layout.S_ELOAD] + S[layout.S_ECOIL] + S[layout.S_ERV] + stored
     assert abs(S[layout.S_WSPR] - out) < 1e-6 * S[layout.S_WSPR]
     assert len(vlog) == int(round(10.0 / 5e-5)) + 1
-    assert np.max(np.abs(vlog)) > 1.0  # volts during a jump (model-notes: 1.7-3.7 V peak)
+    assert np.max(np.abs(vlog)) > 1.0  # volts during a jump (docs/model.md: 1.7-3.7 V peak)
     # the voltage samples carry the load energy: sum(v^2/R) dt ~ E_load
     assert np.sum(vlog**2) / 1200.0 * 5e-5 == pytest.approx(S[layout.S_ELOAD], rel=0.02)
 

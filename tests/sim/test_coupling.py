@@ -1,4 +1,4 @@
-"""The MuJoCo coupling: the weight feels exactly the inertial load of model-notes.md."""
+"""The MuJoCo coupling: the weight feels exactly the inertial load of docs/model.md."""
 
 import numpy as np
 

@@ -5,7 +5,7 @@ instances of discontinuity ... two ODE events and a switch-case loop"), written
 from the model reading (docs/model.md) alone. It does not import MuJoCo or the main
 simulator, so it can be used to check both.
 
-Model (model-notes.md; the paper's eqs. (5)-(14)):
+Model (docs/model.md; the paper's eqs. (5)-(14)):
 
 * Weight, angle ``phi`` relative to the housing, inertia ``J = I + m L^2``::
 

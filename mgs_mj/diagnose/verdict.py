@@ -1,0 +1,211 @@
+"""The outcome of a diagnosis and how it is said: the :class:`Diagnosis` (its JSON
+document, ``mgs-diagnosis/1``), the fit metrics and the plain-language explanation.
+Nothing here searches or simulates."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from mgs_mj.diagnose.compare import GAIN_GRID, Measured, residuals
+from mgs_mj.diagnose.effects import by_id
+from mgs_mj.diagnose.fit import (
+    DETECT_MIN_DCHI2,
+    HOLDOUT_MIN_GAIN,
+    Evaluation,
+    Evaluator,
+    Fit,
+    penalised,
+)
+from mgs_mj.diagnose.inputs import Rejected
+from mgs_mj.io.recording import Recording
+from mgs_mj.params import Params
+
+
+@dataclasses.dataclass
+class Diagnosis:
+    """The outcome of :func:`diagnose` (``to_json()`` is the ``--json`` document).
+
+    Attributes:
+        verdict: ``"missing_physics"`` or ``"none"``.
+        effect: catalogue id of the named effect (None for "none").
+        explanation: one plain sentence.
+        parameters: {name: {value, unit, stderr, baseline}} of the named effect.
+        located: where the baseline's mismatch lives (see :func:`.compare.locate`), plus ``summary``.
+        before, after: fit metrics of the baseline and of the named effect (after is None for "none").
+        held_out_gain: the named effect's held-out chi^2 gain (None for "none").
+        runners_up: the other fitted effects, with why they lost.
+        screened: every catalogue effect's predicted chi^2 from its signature.
+        rejected: recordings left out, with the reason.
+        measured, recordings, base_eval, best_eval: data behind the report.
+        baseline: description of the baseline model; wall_s: wall time [s]; n_runs: simulations run.
+        rivals: confirmed effects the data hardly tell apart from the named one.
+    """
+
+    verdict: str
+    effect: str | None
+    explanation: str
+    parameters: dict[str, dict[str, Any]]
+    located: dict[str, Any]
+    before: dict[str, Any]
+    after: dict[str, Any] | None
+    held_out_gain: float | None
+    runners_up: list[dict[str, Any]]
+    screened: list[dict[str, Any]]
+    rejected: list[Rejected]
+    measured: list[Measured]
+    recordings: list[Recording]
+    base_eval: Evaluation
+    best_eval: Evaluation | None
+    baseline: str
+    base_params: Params
+    wall_s: float
+    n_runs: int
+    rivals: list[str] = dataclasses.field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON document (plain types, non-finite numbers as null)."""
+        doc = {
+            "format": "mgs-diagnosis/1",
+            "verdict": self.verdict, "effect": self.effect, "explanation": self.explanation,
+            "effect_info": None if self.effect is None else _effect_info(self.effect),
+            "parameters": self.parameters, "located": self.located, "before": self.before,
+            "after": self.after, "held_out_gain": self.held_out_gain, "runners_up": self.runners_up,
+            "ambiguous_with": self.rivals,
+            "screened": self.screened,
+            "rejected": [{"recording": r.name, "reason": r.reason} for r in self.rejected],
+            "recordings": [_noise_summary(m) for m in self.measured],
+            "baseline": self.baseline,
+            "thresholds": {"detect_min_dchi2": DETECT_MIN_DCHI2, "holdout_min_gain": HOLDOUT_MIN_GAIN},
+            "wall_s": self.wall_s, "n_runs": self.n_runs,
+        }
+        return _clean(doc)
+
+
+def _effect_info(effect_id: str) -> dict[str, str]:
+    e = by_id(effect_id)
+    return {"title": e.title, "level": e.level, "signature": e.signature, "source": e.source}
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if hasattr(obj, "item"):
+        return _clean(obj.item())
+    return obj
+
+
+def _noise_summary(m: Measured) -> dict[str, Any]:
+    vf = m.features
+    e = m.table.get("energy")
+    return {"name": m.spec.name, "condition": m.spec.condition, "excitation": m.spec.kind,
+            "load_ohm": m.spec.load_ohm, "duration_s": m.spec.duration_s, "weak": m.spec.weak,
+            "voltage_noise_V": vf.sigma_v, "onset_threshold_V": vf.threshold_v, "pulses": vf.n_pulses,
+            "pulse_energy_scatter": m.table["energy_scatter"].value if "energy_scatter" in m.table else None,
+            "pulse_energy_J": e.value if e else None, "pulse_energy_se_J": e.se if e else None,
+            "mean_power_W": vf.mean_power_W}
+
+
+def _value(table: dict | None, key: str, scale: float = 1.0) -> float | None:
+    f = None if table is None else table.get(key)
+    return None if f is None else f.value * scale
+
+
+def fit_metrics(e: Evaluation, ev: Evaluator) -> dict[str, Any]:
+    """Fit metrics of one evaluation: chi^2, gain, and per recording the compared physics."""
+    chi2, gi = e.total()
+    g = float(GAIN_GRID[gi])
+    per = []
+    for i, (m, t) in enumerate(zip(ev.measured, e.tables, strict=True)):
+        per.append({"name": m.spec.name, "condition": m.spec.condition, "chi2": float(e.chi2()[i, gi]),
+                    "n": len(ev.keys[i]),
+                    "pulses": {"rec": m.features.n_pulses, "sim": _value(t, "count")},
+                    "pulse_energy_J": {"rec": _value(m.table, "energy"), "sim": _value(t, "energy", g * g)},
+                    "interval_s": {"rec": _value(m.table, "interval"), "sim": _value(t, "interval")},
+                    "mean_power_W": {"rec": m.features.mean_power_W, "sim": _value(t, "mean_power", g * g)}})
+    n = sum(len(k) for k in ev.keys)
+    return {"chi2": chi2, "n_features": n, "chi2_per_feature": chi2 / max(n, 1), "gain": g, "per_recording": per}
+
+
+def fit_residuals(e: Evaluation, ev: Evaluator):
+    _, gi = e.total()
+    out = []
+    for i, (m, t) in enumerate(zip(ev.measured, e.tables, strict=True)):
+        out += residuals(m.spec.name, m.table, t, float(GAIN_GRID[gi]), ev.keys[i])
+    return out
+
+
+def param_doc(fit: Fit, base: Params) -> dict[str, dict[str, Any]]:
+    return {p.name: {"value": fit.best.values.get(p.name, p.baseline(base)), "unit": p.unit,
+                     "stderr": fit.stderr.get(p.name), "baseline": p.baseline(base)}
+            for p in fit.effect.params}
+
+
+def fmt_params(doc: dict[str, dict[str, Any]]) -> str:
+    parts = []
+    for name, d in doc.items():
+        se = d["stderr"]
+        se_txt = f" +- {se:.2g}" if se is not None and math.isfinite(se) else ""
+        parts.append(f"{name} = {d['value']:.3g}{se_txt} {d['unit']}")
+    return ", ".join(parts)
+
+
+def _screened_doc(found) -> list[dict[str, Any]]:
+    return [{"effect": s.effect.id, "grid_chi2": s.chi2, "grid_chi2_soft": s.chi2_soft,
+             "grid_best": s.values, "signature": s.signature,
+             "fitted": any(f.effect is s.effect for f in found.fits)} for s in found.screens]
+
+
+def _runners_doc(found, base: Params) -> list[dict[str, Any]]:
+    """The fitted effects that lost (with why) and the screened ones never refined."""
+    sel, runners = found.selection, []
+    for f in sel.ranked:
+        if sel.winner is not None and f is sel.winner:
+            continue
+        runners.append({"effect": f.effect.id, "title": f.effect.title, "parameters": param_doc(f, base),
+                        "chi2": f.chi2, "penalised_chi2": penalised(f, found.n), "held_out_gain": f.held_out_gain,
+                        "why_lost": sel.reasons.get(f.effect.id, "")})
+    for s in found.screens[len(found.fits):]:
+        runners.append({"effect": s.effect.id, "title": s.effect.title, "parameters": None,
+                        "chi2": None, "grid_chi2": s.chi2, "penalised_chi2": None, "held_out_gain": None,
+                        "why_lost": (f"its signature explains less of the mismatch: best screening-grid chi2 "
+                                     f"{s.chi2:.1f} (not refined)")})
+    return runners
+
+
+def _no_effect_sentence(found, desc: str, n_recordings: int) -> str:
+    chi2_0, n, sel = found.chi2_0, found.n, found.selection
+    if chi2_0 <= n + 3.0 * math.sqrt(2.0 * n):
+        return (f"No missing physics detected: the baseline ({desc}) fits all {n_recordings} recordings "
+                f"within their noise floor (chi2 {chi2_0:.1f} over {n} features).")
+    best = sel.ranked[0] if sel.ranked else None
+    why = f" (best candidate {best.effect.id}: {sel.reasons.get(best.effect.id, '')})" if best else ""
+    return (f"No missing physics detected: the baseline ({desc}) misfits (chi2 {chi2_0:.1f} over {n} "
+            f"features, mostly in {found.located['summary']}), but no catalogue effect explains it beyond the noise "
+            f"floor{why}.")
+
+
+def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], recordings: list[Recording],
+            rejected: list[Rejected], wall_s: float) -> Diagnosis:
+    """The :class:`Diagnosis` of a finished search, with its explanation."""
+    runners, screened = _runners_doc(found, base), _screened_doc(found)
+    common = dict(located=found.located, before=found.before, runners_up=runners, screened=screened,
+                  rejected=rejected, measured=measured, recordings=recordings, base_eval=found.base_eval,
+                  baseline=desc, base_params=base, wall_s=wall_s, n_runs=found.n_runs)
+    w, n = found.selection.winner, found.n
+    if w is None:
+        return Diagnosis("none", None, _no_effect_sentence(found, desc, len(measured)), {}, after=None,
+                         held_out_gain=None, best_eval=None, **common)
+    params = param_doc(w, base)
+    rivals = "".join(f"; {r.effect.title} ({r.effect.id}) explains it nearly as well (penalised chi2 "
+                     f"{penalised(r, n):.1f} vs {penalised(w, n):.1f})" for r in found.selection.rivals)
+    expl = (f"The baseline ({desc}) misses {w.effect.title} ({fmt_params(params)}), which shows mostly in "
+            f"{found.located['summary']}; with it chi2 falls from {found.chi2_0:.1f} to {w.chi2:.1f} over {n} "
+            f"features{rivals}.")
+    return Diagnosis("missing_physics", w.effect.id, expl, params, after=found.after, held_out_gain=w.held_out_gain,
+                     best_eval=w.best, rivals=[r.effect.id for r in found.selection.rivals], **common)
