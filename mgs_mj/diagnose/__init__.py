@@ -21,17 +21,8 @@ from typing import Any
 
 from mgs_mj.diagnose.compare import ACCURATE, describe_location, locate, measure
 from mgs_mj.diagnose.effects import CATALOGUE, by_id
-from mgs_mj.diagnose.fit import (
-    DETECT_MIN_DCHI2,
-    N_FIT,
-    Evaluation,
-    Evaluator,
-    Fit,
-    cross_validate,
-    fit_effect,
-    screen,
-    select,
-)
+from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
+from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, cross_validate, fit_effect, screen, select
 from mgs_mj.diagnose.inputs import load_recordings
 from mgs_mj.diagnose.verdict import Diagnosis, fit_metrics, fit_residuals, fmt_params, make_diagnosis, param_doc
 from mgs_mj.io.recording import Recording

@@ -41,21 +41,21 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 from mgs_mj.diagnose.compare import (
-    ACCURATE,
     GAIN_GRID,
-    Z_CAP,
-    Measured,
-    RecordSpec,
     cap,
-    compared_keys,
-    sim_features,
-    simulate_record,
-    z_by_gain,
 )
-from mgs_mj.diagnose.effects import Effect, Model
-from mgs_mj.diagnose.features import Feature
+from mgs_mj.diagnose.effects import Effect
+from mgs_mj.diagnose.evaluate import (
+    Evaluation,
+    Evaluator,
+    effect_values,
+    grid_points,
+    grid_spacing,
+    model_request,
+    u_base,
+    u_bounds,
+)
 from mgs_mj.params import Params
-from mgs_mj.studies.executor import open_executor
 
 N_FIT = 3
 """Effects refined after screening (the best by their grid)."""
@@ -87,169 +87,24 @@ PRIOR_WEIGHT = 1.0
 # ------------------------------------------------------------------------ evaluation
 
 
-def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float, float]) -> dict[str, Feature] | None:
-    from mgs_mj.sim.simulate import SimulationError
-
-    try:
-        return sim_features(spec, simulate_record(spec, model, steps)).table()
-    except (FloatingPointError, SimulationError):  # parameters the simulator refuses: the worst fit
-        return None
 
 
-def _model_key(model: Model, spec: RecordSpec, steps: tuple[float, float]) -> tuple:
-    p = tuple(sorted(model.params.as_dict().items()))
-    return (p, model.imu_offset_m if spec.kind == "imu" else None, steps)
 
 
-@dataclasses.dataclass
-class Evaluation:
-    """A model simulated on every recording.
-
-    Attributes:
-        values: the effect parameters that made it ({} for the baseline).
-        u: their fit coordinates.
-        model: the model.
-        tables: simulated feature tables, one per recording (None where the simulation failed).
-        z: per recording, residuals (len(GAIN_GRID), n_keys) at every gain, not capped.
-    """
-
-    values: dict[str, float]
-    u: tuple[float, ...]
-    model: Model
-    tables: list[dict[str, Feature] | None]
-    z: list[np.ndarray]
-
-    def capped(self, i: int, soft: float = 1.0) -> np.ndarray:
-        """Recording i's capped residuals at every gain, with the floors widened by ``soft``."""
-        return cap(self.z[i] / soft)
-
-    def chi2(self, soft: float = 1.0) -> np.ndarray:
-        """(n_recordings, len(GAIN_GRID)) chi^2 of each recording at each gain."""
-        return np.array([np.sum(self.capped(i, soft) ** 2, axis=1) for i in range(len(self.z))])
-
-    def total(self, rows: Sequence[int] | None = None, soft: float = 1.0) -> tuple[float, int]:
-        """(chi^2 minimised over the gain, the gain's index) summed over ``rows`` (all by default)."""
-        c = self.chi2(soft)
-        tot = (c if rows is None else c[list(rows)]).sum(axis=0)
-        i = int(np.argmin(tot))
-        return float(tot[i]), i
-
-    def vector(self, rows: Sequence[int], gi: int, soft: float = 1.0) -> np.ndarray:
-        """Capped residuals of ``rows`` at gain index ``gi``, concatenated."""
-        return np.concatenate([self.capped(i, soft)[gi] for i in rows]) if len(rows) else np.zeros(0)
-
-    def at(self, values: dict[str, float], u: Sequence[float]) -> Evaluation:
-        """The same simulation labelled with other effect coordinates (the baseline as a fit point)."""
-        return dataclasses.replace(self, values=dict(values), u=tuple(u))
 
 
-class Evaluator:
-    """Simulates models on the measured recordings, with a cache and an optional pool.
-
-    The baseline is simulated first; it fixes the features each recording is
-    compared on (:func:`.compare.compared_keys`).
-    """
-
-    def __init__(self, measured: Sequence[Measured], base: Params, workers: int = 1,
-                 steps: tuple[float, float] = ACCURATE):
-        self.measured = list(measured)
-        self.base = base
-        self.steps = steps
-        self.workers = max(1, int(workers))
-        self._cache: dict[tuple, dict[str, Feature] | None] = {}
-        self._pool, self._close = open_executor(self.workers) if self.workers > 1 else (None, None)
-        self.n_runs = 0
-        tables = self._tables([Model(base)], self.rows, steps)[0]
-        if any(t is None for t in tables):
-            raise ValueError("the baseline model cannot be simulated on these recordings (non-finite state)")
-        self.keys = [compared_keys(m.table, t) for m, t in zip(self.measured, tables, strict=True)]
-        self.base_eval = self.one(Model(base), {}, ())
-
-    def close(self) -> None:
-        """Shut the worker pool down."""
-        if self._close is not None:
-            self._close()
-            self._pool = self._close = None
-
-    def __enter__(self) -> Evaluator:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    @property
-    def rows(self) -> list[int]:
-        """Indices of all recordings."""
-        return list(range(len(self.measured)))
-
-    def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float, float]):
-        jobs = {}
-        for model in models:
-            for i in rows:
-                key = (i, _model_key(model, self.measured[i].spec, steps))
-                if key not in self._cache and key not in jobs:
-                    jobs[key] = (self.measured[i].spec, model)
-        if jobs:
-            self.n_runs += len(jobs)
-            if self._pool is None:
-                done = {k: _sim_table(s, mo, steps) for k, (s, mo) in jobs.items()}
-            else:
-                futs = {k: self._pool.submit(_sim_table, s, mo, steps) for k, (s, mo) in jobs.items()}
-                done = {k: f.result() for k, f in futs.items()}
-            self._cache.update(done)
-        return [[self._cache[(i, _model_key(m, self.measured[i].spec, steps))] for i in rows] for m in models]
-
-    def z_of(self, i: int, table: dict[str, Feature] | None) -> np.ndarray:
-        """Residuals of recording ``i`` against a simulated table, at every gain."""
-        if table is None:
-            return np.full((GAIN_GRID.size, len(self.keys[i])), 3.0 * Z_CAP)
-        return z_by_gain(self.measured[i].table, table, self.keys[i])
-
-    def evaluate(self, models: Sequence[tuple[Model, dict[str, float], tuple[float, ...]]]) -> list[Evaluation]:
-        """Evaluate (model, values, u) triples; runs not in the cache are simulated (in parallel)."""
-        all_tables = self._tables([m for m, _, _ in models], self.rows, self.steps)
-        return [Evaluation(dict(values), tuple(u), model, tables, [self.z_of(i, t) for i, t in enumerate(tables)])
-                for (model, values, u), tables in zip(models, all_tables, strict=True)]
-
-    def one(self, model: Model, values: dict[str, float], u: tuple[float, ...]) -> Evaluation:
-        """Evaluate one model."""
-        return self.evaluate([(model, values, u)])[0]
-
-    def held_out(self, model: Model, i: int) -> np.ndarray:
-        """Residuals (every gain) of recording ``i`` alone under ``model``."""
-        return self.z_of(i, self._tables([model], [i], self.steps)[0][0])
 
 
-def _values(effect: Effect, base: Params, u: Sequence[float]) -> dict[str, float]:
-    return {p.name: p.from_u(x, base) for p, x in zip(effect.params, u, strict=True)}
 
 
-def _request(effect: Effect, base: Params, u: Sequence[float]) -> tuple[Model, dict[str, float], tuple[float, ...]]:
-    vals = _values(effect, base, u)
-    return effect.model(base, vals), vals, tuple(float(x) for x in u)
 
 
-def _u_bounds(effect: Effect, base: Params) -> tuple[np.ndarray, np.ndarray]:
-    b = [p.u_bounds(base) for p in effect.params]
-    return np.array([x[0] for x in b]), np.array([x[1] for x in b])
 
 
-def _u_base(effect: Effect, base: Params) -> np.ndarray:
-    return np.array([p.to_u(p.baseline(base), base) for p in effect.params])
 
 
-def grid_points(effect: Effect, base: Params) -> list[np.ndarray]:
-    """The screening grid over the bounds (fit coordinates), without the baseline itself."""
-    lo, hi = _u_bounds(effect, base)
-    axes = [np.linspace(a, b, effect.grid_points) for a, b in zip(lo, hi, strict=True)]
-    u0 = _u_base(effect, base)
-    return [np.array(u) for u in itertools.product(*axes) if not np.allclose(u, u0)]
 
 
-def grid_spacing(effect: Effect, base: Params) -> float:
-    """Largest spacing of the screening grid (fit coordinates)."""
-    lo, hi = _u_bounds(effect, base)
-    return float(np.max(hi - lo)) / (effect.grid_points - 1)
 
 
 # ------------------------------------------------------------------------ screening
@@ -282,11 +137,11 @@ def screen(effects: Sequence[Effect], ev: Evaluator) -> list[Screen]:
     base = ev.base
     requests, owners = [], []
     for e in effects:
-        u0 = _u_base(e, base)
+        u0 = u_base(e, base)
         probe = u0.copy()
         probe[0] = e.params[0].to_u(e.params[0].probe(base), base)
         for j, u in enumerate([probe, *grid_points(e, base)]):
-            requests.append(_request(e, base, u))
+            requests.append(model_request(e, base, u))
             owners.append((e.id, j == 0))
     b0 = ev.base_eval
     evals = ev.evaluate(requests)
@@ -296,7 +151,7 @@ def screen(effects: Sequence[Effect], ev: Evaluator) -> list[Screen]:
     out = []
     for e in effects:
         mine = [(x, is_probe) for x, (eid, is_probe) in zip(evals, owners, strict=True) if eid == e.id]
-        pts = [b0.at(e.baseline_values(base), _u_base(e, base))] + [x for x, _ in mine]
+        pts = [b0.at(e.baseline_values(base), u_base(e, base))] + [x for x, _ in mine]
         best = min(pts, key=lambda x: x.total(soft=SOFT_SCREEN)[0])
         probe = next(x for x, p in mine if p)
         kinds: dict[str, list[float]] = {}
@@ -346,11 +201,11 @@ def _local(ev: Evaluator, effect: Effect, cur: Evaluation, soft: float, size: fl
     """Derivative-free local search at softness ``soft`` from ``cur``: bounded Brent in
     [u - size, u + size] for one parameter, Nelder-Mead with an initial simplex of ``size``
     for two. Returns the best point seen and the points evaluated."""
-    lo, hi = _u_bounds(effect, ev.base)
+    lo, hi = u_bounds(effect, ev.base)
     seen = [cur]
 
     def f(u) -> float:
-        x = ev.one(*_request(effect, ev.base, np.clip(np.atleast_1d(u), lo, hi)))
+        x = ev.one(*model_request(effect, ev.base, np.clip(np.atleast_1d(u), lo, hi)))
         seen.append(x)
         return x.total(soft=soft)[0]
 
@@ -371,12 +226,12 @@ def _local(ev: Evaluator, effect: Effect, cur: Evaluation, soft: float, size: fl
 
 def _fd(ev: Evaluator, effect: Effect, at: Evaluation) -> list[Evaluation]:
     """Forward-difference probes around ``at`` (stepping down at an upper bound)."""
-    _, hi = _u_bounds(effect, ev.base)
+    _, hi = u_bounds(effect, ev.base)
     reqs = []
     for j in range(len(effect.params)):
         u = np.array(at.u)
         u[j] += JAC_STEP_U if u[j] + JAC_STEP_U <= hi[j] else -JAC_STEP_U
-        reqs.append(_request(effect, ev.base, u))
+        reqs.append(model_request(effect, ev.base, u))
     return ev.evaluate(reqs)
 
 
@@ -390,9 +245,9 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     design and fits about as well as the best point, is the estimate (the smoothed
     minimum rather than the luckiest rough one)."""
     base = ev.base
-    lo, hi = _u_bounds(effect, base)
-    zero = ev.base_eval.at(effect.baseline_values(base), _u_base(effect, base))
-    first = zero if np.allclose(start.u, zero.u) else ev.one(*_request(effect, base, start.u))
+    lo, hi = u_bounds(effect, base)
+    zero = ev.base_eval.at(effect.baseline_values(base), u_base(effect, base))
+    first = zero if np.allclose(start.u, zero.u) else ev.one(*model_request(effect, base, start.u))
     cur = min((zero, first), key=lambda x: x.total(soft=SOFT_STAGES[0])[0])
     n_eval = int(first is not zero)
     spacing = grid_spacing(effect, base)
@@ -408,7 +263,7 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     centre = np.array(cur.u)
     axis = np.linspace(-radius, radius, DESIGN_POINTS[len(effect.params)])
     design = [np.clip(centre + np.array(d), lo, hi) for d in itertools.product(axis, repeat=len(effect.params))]
-    pts = ev.evaluate([_request(effect, base, u) for u in design if not np.allclose(u, centre)])
+    pts = ev.evaluate([model_request(effect, base, u) for u in design if not np.allclose(u, centre)])
     seen += pts
     n_eval += len(pts)
     cur = min([cur, *pts], key=lambda x: x.total()[0])
@@ -416,7 +271,7 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     if surface is not None:
         _, vertex, rms = surface
         if np.all(np.abs(vertex - centre) <= radius) and np.all((vertex >= lo) & (vertex <= hi)):
-            at_vertex = ev.one(*_request(effect, base, vertex))
+            at_vertex = ev.one(*model_request(effect, base, vertex))
             n_eval += 1
             seen.append(at_vertex)
             if at_vertex.total()[0] <= cur.total()[0] + 1.0 + rms:
@@ -507,8 +362,8 @@ def cross_validate(fit: Fit, ev: Evaluator) -> None:
     if n < 2:
         fit.held_out_gain = math.nan
         return
-    lo, hi = _u_bounds(fit.effect, base)
-    u_star, u_base = np.array(fit.best.u), _u_base(fit.effect, base)
+    lo, hi = u_bounds(fit.effect, base)
+    u_star, u_0 = np.array(fit.best.u), u_base(fit.effect, base)
     offsets = np.cumsum([0] + [len(ev.keys[i]) for i in rows])
     total = 0.0
     for h in rows:
@@ -519,9 +374,9 @@ def cross_validate(fit: Fit, ev: Evaluator) -> None:
         mask[offsets[h]:offsets[h + 1]] = False
         J_t = fit.jacobian[mask]
         A = J_t.T @ J_t + PRIOR_WEIGHT * np.eye(fit.k)
-        delta = -np.linalg.solve(A, J_t.T @ r_t + PRIOR_WEIGHT * (u_star - u_base))
+        delta = -np.linalg.solve(A, J_t.T @ r_t + PRIOR_WEIGHT * (u_star - u_0))
         u_h = np.clip(u_star + delta, lo, hi)
-        values = _values(fit.effect, base, u_h)
+        values = effect_values(fit.effect, base, u_h)
         z_h = cap(ev.held_out(fit.effect.model(base, values), h)[gi])
         _, gb = b0.total(train)
         gain_h = float(np.sum(b0.capped(h)[gb] ** 2) - np.sum(z_h**2))

@@ -10,14 +10,8 @@ from typing import Any
 
 from mgs_mj.diagnose.compare import GAIN_GRID, Measured, residuals
 from mgs_mj.diagnose.effects import by_id
-from mgs_mj.diagnose.fit import (
-    DETECT_MIN_DCHI2,
-    HOLDOUT_MIN_GAIN,
-    Evaluation,
-    Evaluator,
-    Fit,
-    penalised,
-)
+from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
+from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, HOLDOUT_MIN_GAIN, Fit, penalised
 from mgs_mj.diagnose.inputs import Rejected
 from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params

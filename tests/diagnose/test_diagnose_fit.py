@@ -7,11 +7,10 @@ import pytest
 
 from mgs_mj.diagnose.compare import measure
 from mgs_mj.diagnose.effects import Model, by_id
+from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import (
     DETECT_MIN_DCHI2,
     HOLDOUT_MIN_GAIN,
-    Evaluation,
-    Evaluator,
     Fit,
     cross_validate,
     fit_effect,

@@ -1,0 +1,194 @@
+"""Simulating candidate models on the measured recordings: an :class:`Evaluation`
+(one model's feature tables and chi^2 per gain) and the caching, optionally parallel
+:class:`Evaluator`, plus an effect's coordinates (u, in grid spacings) and its grid."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Sequence
+
+import numpy as np
+
+from mgs_mj.diagnose.compare import (
+    ACCURATE,
+    GAIN_GRID,
+    Z_CAP,
+    Measured,
+    RecordSpec,
+    cap,
+    compared_keys,
+    sim_features,
+    simulate_record,
+    z_by_gain,
+)
+from mgs_mj.diagnose.effects import Effect, Model
+from mgs_mj.diagnose.features import Feature
+from mgs_mj.params import Params
+from mgs_mj.studies.executor import open_executor
+
+
+def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float, float]) -> dict[str, Feature] | None:
+    from mgs_mj.sim.simulate import SimulationError
+
+    try:
+        return sim_features(spec, simulate_record(spec, model, steps)).table()
+    except (FloatingPointError, SimulationError):  # parameters the simulator refuses: the worst fit
+        return None
+
+
+def _model_key(model: Model, spec: RecordSpec, steps: tuple[float, float]) -> tuple:
+    p = tuple(sorted(model.params.as_dict().items()))
+    return (p, model.imu_offset_m if spec.kind == "imu" else None, steps)
+
+
+@dataclasses.dataclass
+class Evaluation:
+    """A model simulated on every recording.
+
+    Attributes:
+        values: the effect parameters that made it ({} for the baseline).
+        u: their fit coordinates.
+        model: the model.
+        tables: simulated feature tables, one per recording (None where the simulation failed).
+        z: per recording, residuals (len(GAIN_GRID), n_keys) at every gain, not capped.
+    """
+
+    values: dict[str, float]
+    u: tuple[float, ...]
+    model: Model
+    tables: list[dict[str, Feature] | None]
+    z: list[np.ndarray]
+
+    def capped(self, i: int, soft: float = 1.0) -> np.ndarray:
+        """Recording i's capped residuals at every gain, with the floors widened by ``soft``."""
+        return cap(self.z[i] / soft)
+
+    def chi2(self, soft: float = 1.0) -> np.ndarray:
+        """(n_recordings, len(GAIN_GRID)) chi^2 of each recording at each gain."""
+        return np.array([np.sum(self.capped(i, soft) ** 2, axis=1) for i in range(len(self.z))])
+
+    def total(self, rows: Sequence[int] | None = None, soft: float = 1.0) -> tuple[float, int]:
+        """(chi^2 minimised over the gain, the gain's index) summed over ``rows`` (all by default)."""
+        c = self.chi2(soft)
+        tot = (c if rows is None else c[list(rows)]).sum(axis=0)
+        i = int(np.argmin(tot))
+        return float(tot[i]), i
+
+    def vector(self, rows: Sequence[int], gi: int, soft: float = 1.0) -> np.ndarray:
+        """Capped residuals of ``rows`` at gain index ``gi``, concatenated."""
+        return np.concatenate([self.capped(i, soft)[gi] for i in rows]) if len(rows) else np.zeros(0)
+
+    def at(self, values: dict[str, float], u: Sequence[float]) -> Evaluation:
+        """The same simulation labelled with other effect coordinates (the baseline as a fit point)."""
+        return dataclasses.replace(self, values=dict(values), u=tuple(u))
+
+
+class Evaluator:
+    """Simulates models on the measured recordings, with a cache and an optional pool.
+
+    The baseline is simulated first; it fixes the features each recording is
+    compared on (:func:`.compare.compared_keys`).
+    """
+
+    def __init__(self, measured: Sequence[Measured], base: Params, workers: int = 1,
+                 steps: tuple[float, float] = ACCURATE):
+        self.measured = list(measured)
+        self.base = base
+        self.steps = steps
+        self.workers = max(1, int(workers))
+        self._cache: dict[tuple, dict[str, Feature] | None] = {}
+        self._pool, self._close = open_executor(self.workers) if self.workers > 1 else (None, None)
+        self.n_runs = 0
+        tables = self._tables([Model(base)], self.rows, steps)[0]
+        if any(t is None for t in tables):
+            raise ValueError("the baseline model cannot be simulated on these recordings (non-finite state)")
+        self.keys = [compared_keys(m.table, t) for m, t in zip(self.measured, tables, strict=True)]
+        self.base_eval = self.one(Model(base), {}, ())
+
+    def close(self) -> None:
+        """Shut the worker pool down."""
+        if self._close is not None:
+            self._close()
+            self._pool = self._close = None
+
+    def __enter__(self) -> Evaluator:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def rows(self) -> list[int]:
+        """Indices of all recordings."""
+        return list(range(len(self.measured)))
+
+    def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float, float]):
+        jobs = {}
+        for model in models:
+            for i in rows:
+                key = (i, _model_key(model, self.measured[i].spec, steps))
+                if key not in self._cache and key not in jobs:
+                    jobs[key] = (self.measured[i].spec, model)
+        if jobs:
+            self.n_runs += len(jobs)
+            if self._pool is None:
+                done = {k: _sim_table(s, mo, steps) for k, (s, mo) in jobs.items()}
+            else:
+                futs = {k: self._pool.submit(_sim_table, s, mo, steps) for k, (s, mo) in jobs.items()}
+                done = {k: f.result() for k, f in futs.items()}
+            self._cache.update(done)
+        return [[self._cache[(i, _model_key(m, self.measured[i].spec, steps))] for i in rows] for m in models]
+
+    def z_of(self, i: int, table: dict[str, Feature] | None) -> np.ndarray:
+        """Residuals of recording ``i`` against a simulated table, at every gain."""
+        if table is None:
+            return np.full((GAIN_GRID.size, len(self.keys[i])), 3.0 * Z_CAP)
+        return z_by_gain(self.measured[i].table, table, self.keys[i])
+
+    def evaluate(self, models: Sequence[tuple[Model, dict[str, float], tuple[float, ...]]]) -> list[Evaluation]:
+        """Evaluate (model, values, u) triples; runs not in the cache are simulated (in parallel)."""
+        all_tables = self._tables([m for m, _, _ in models], self.rows, self.steps)
+        return [Evaluation(dict(values), tuple(u), model, tables, [self.z_of(i, t) for i, t in enumerate(tables)])
+                for (model, values, u), tables in zip(models, all_tables, strict=True)]
+
+    def one(self, model: Model, values: dict[str, float], u: tuple[float, ...]) -> Evaluation:
+        """Evaluate one model."""
+        return self.evaluate([(model, values, u)])[0]
+
+    def held_out(self, model: Model, i: int) -> np.ndarray:
+        """Residuals (every gain) of recording ``i`` alone under ``model``."""
+        return self.z_of(i, self._tables([model], [i], self.steps)[0][0])
+
+
+def effect_values(effect: Effect, base: Params, u: Sequence[float]) -> dict[str, float]:
+    return {p.name: p.from_u(x, base) for p, x in zip(effect.params, u, strict=True)}
+
+
+def model_request(effect: Effect, base: Params,
+                  u: Sequence[float]) -> tuple[Model, dict[str, float], tuple[float, ...]]:
+    vals = effect_values(effect, base, u)
+    return effect.model(base, vals), vals, tuple(float(x) for x in u)
+
+
+def u_bounds(effect: Effect, base: Params) -> tuple[np.ndarray, np.ndarray]:
+    b = [p.u_bounds(base) for p in effect.params]
+    return np.array([x[0] for x in b]), np.array([x[1] for x in b])
+
+
+def u_base(effect: Effect, base: Params) -> np.ndarray:
+    return np.array([p.to_u(p.baseline(base), base) for p in effect.params])
+
+
+def grid_points(effect: Effect, base: Params) -> list[np.ndarray]:
+    """The screening grid over the bounds (fit coordinates), without the baseline itself."""
+    lo, hi = u_bounds(effect, base)
+    axes = [np.linspace(a, b, effect.grid_points) for a, b in zip(lo, hi, strict=True)]
+    u0 = u_base(effect, base)
+    return [np.array(u) for u in itertools.product(*axes) if not np.allclose(u, u0)]
+
+
+def grid_spacing(effect: Effect, base: Params) -> float:
+    """Largest spacing of the screening grid (fit coordinates)."""
+    lo, hi = u_bounds(effect, base)
+    return float(np.max(hi - lo)) / (effect.grid_points - 1)
