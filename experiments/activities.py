@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 
 from mgs_mj.motion import human  # noqa: E402
 from mgs_mj.studies.experiment import experiment_parser, experiment_sweep  # noqa: E402
-from mgs_mj.studies.spec import Imu, grid  # noqa: E402
+from mgs_mj.studies.spec import grid  # noqa: E402
 
 PAPER = ("paper (Section V, Figs. 10-13): jogging about 500 uW on average, the most consistent; walking at "
          "2.5 and 3.5 mph often zero, with a large spread between subjects")
@@ -50,7 +50,7 @@ def activity_specs(subjects: int, arm_subjects: int, duration_s: float, loads, s
             except FileNotFoundError as exc:
                 print(f"skipping {task}: {exc}", file=sys.stderr)
                 continue
-            groups.append((task, location, grid([Imu(label, t) for label, t in tables], loads, ("hybrid",))))
+            groups.append((task, location, grid([t.named(label) for label, t in tables], loads, ("hybrid",))))
     return groups
 
 

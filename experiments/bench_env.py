@@ -18,7 +18,7 @@ import argparse
 import os
 import time
 
-from controller_tracking import SinusoidDrive  # the sibling script (experiments/ is on sys.path)
+from mgs_mj.control.controllers import SinusoidDrive
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,7 +23,7 @@ from mgs_mj.motion.human import treadmill
 from mgs_mj.sim.simulate import DiskSink, peak_memory_mib, run
 dur = float(sys.argv[1])
 _, table = treadmill("fast_walk", 3, "wrist", duration_s=dur + 1.0)
-exc = table.to_excitation()
+exc = table
 run(exc, duration_s=1.0)  # load the compiled hook
 with tempfile.TemporaryDirectory() as tmp:
     t0 = time.perf_counter()

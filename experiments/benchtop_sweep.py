@@ -18,8 +18,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from mgs_mj.cli.sweep import format_rows  # noqa: E402
+from mgs_mj.motion.excitation import BenchExcitation  # noqa: E402
 from mgs_mj.studies.experiment import experiment_parser, experiment_sweep  # noqa: E402
-from mgs_mj.studies.spec import Bench, grid  # noqa: E402
+from mgs_mj.studies.spec import grid  # noqa: E402
 
 FREQS = (0.8, 0.91, 1.1, 1.25)
 AMPS = (12.5, 18.0, 25.0)
@@ -50,7 +51,7 @@ def _panel(ax, rows, load, damping, styles=("o-", "--"), label_suffix=""):
 
 def main() -> int:
     args = experiment_parser("benchtop_sweep", __doc__.splitlines()[0]).parse_args()
-    specs = grid([Bench(f, a) for f in FREQS for a in AMPS], LOADS, DAMPINGS, duration_s=40.0)
+    specs = grid([BenchExcitation(f, a) for f in FREQS for a in AMPS], LOADS, DAMPINGS, duration_s=40.0)
     res = experiment_sweep(specs, args)
     rows = res.rows
     print(format_rows(rows))

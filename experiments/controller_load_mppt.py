@@ -27,87 +27,11 @@ Prints what it measured and writes a PNG (load and harvest vs time).
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
-from controller_tracking import SinusoidDrive  # the sibling script (experiments/ is on sys.path)
 
-
-class PerturbObserveLoad:
-    """Policy ``time_step -> [arm_target, load_ohm]``: the drive's target, and a load
-    found by perturb and observe on the harvest rate between jump ends.
-
-    Args:
-        drive: the arm's drive (a :class:`SinusoidDrive`; gives the target and the clock).
-        start_ohm: load until the first measurement [ohm].
-        step: first perturbation, in ln(ohm) (0.3: x1.35).
-        min_step: smallest perturbation, ln(ohm).
-        shrink: the step is multiplied by this at every reversal.
-        window_jumps: complete jumps per measurement.
-        bounds_ohm: (low, high) loads it may choose [ohm].
-    Attributes:
-        log: one row per measurement: (time s, load ohm, harvest rate W).
-    """
-
-    def __init__(self, drive: SinusoidDrive, start_ohm: float = 1200.0, step: float = 0.3, min_step: float = 0.05,
-                 shrink: float = 0.6, window_jumps: int = 2, bounds_ohm: tuple[float, float] = (100.0, 20_000.0)):
-        self.drive, self.start_ohm = drive, start_ohm
-        self.step0, self.min_step, self.shrink, self.window = step, min_step, shrink, window_jumps
-        self.lo, self.hi = (math.log(b) for b in bounds_ohm)
-        self.log: list[tuple[float, float, float]] = []
-
-    def _restart(self) -> None:
-        self.ln_r, self.step, self.direction = math.log(self.start_ohm), self.step0, 1.0
-        self.jumps, self.mark, self.p_prev = 0, None, None
-        self.log = []
-
-    @property
-    def load_ohm(self) -> float:
-        """The load it is holding [ohm]."""
-        return math.exp(self.ln_r)
-
-    def __call__(self, time_step) -> np.ndarray:
-        if time_step.first():
-            self._restart()
-        target = self.drive.target(time_step)
-        t = self.drive.now
-        n = int(time_step.observation["jumps"][0])
-        if n > self.jumps:
-            self.jumps = n
-            e = float(time_step.observation["harvested_energy"][0])
-            if self.mark is None:  # the first jump ends the start-up wind; measure from here
-                self.mark = (t, e, n)
-            elif n - self.mark[2] >= self.window:
-                rate = (e - self.mark[1]) / (t - self.mark[0])
-                self.log.append((t, self.load_ohm, rate))
-                if self.p_prev is not None and rate < self.p_prev:
-                    self.direction = -self.direction
-                    self.step = max(self.min_step, self.step * self.shrink)
-                self.p_prev = rate
-                self.ln_r = min(max(self.ln_r + self.direction * self.step, self.lo), self.hi)
-                self.mark = (t, e, n)
-        return np.array([target, self.load_ohm])
-
-
-def rewound(params):
-    """The same generator with twice the turns: flux x2, coil resistance x4."""
-    return params.replace(Phi_max_Vs=2 * params.Phi_max_Vs, R_c_ohm=4 * params.R_c_ohm)
-
-
-def compare(params, freq_hz: float, amp_deg: float, duration_s: float, fixed_ohm, start_ohm: float = 1200.0,
-            seed: int = 0) -> dict:
-    """Fixed loads and the load controller on one excitation; rollouts keyed by label."""
-    from mgs_mj.control import env as mgs_env
-
-    env = mgs_env.load(params=params, time_limit=duration_s, random=seed)
-    runs = {}
-    for r in fixed_ohm:
-        runs[f"{r:g} ohm fixed"] = (mgs_env.rollout(env, SinusoidDrive(freq_hz, amp_deg, env.control_timestep(),
-                                                                       load_ohm=r)), None)
-    ctl = PerturbObserveLoad(SinusoidDrive(freq_hz, amp_deg, env.control_timestep()), start_ohm=start_ohm)
-    runs["P&O controller"] = (mgs_env.rollout(env, ctl), ctl)
-    return runs
+from mgs_mj.control.controllers import compare_loads, rewound
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -132,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
                "rewound generator (flux x2, R_c x4)": (rewound(nominal), (550.0, 1200.0, 5600.0))}
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
     for col, (name, (params, fixed)) in enumerate(devices.items()):
-        runs = compare(params, args.freq, args.amp, args.duration, fixed, args.start)
+        runs = compare_loads(params, args.freq, args.amp, args.duration, fixed, args.start)
         print(f"{name}: {args.freq:g} Hz / {args.amp:g} deg, {args.duration:g} s, same drive and seed")
         fixed_e = {r: runs[f"{r:g} ohm fixed"][0]["harvested_energy"][-1, 0] for r in fixed}
         for label, (out, ctl) in runs.items():

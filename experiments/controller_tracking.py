@@ -21,53 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-class SinusoidDrive:
-    """Policy ``time_step -> [arm_target rad, load_ohm]`` tracking amp sin(2 pi f t).
-
-    Args:
-        freq_hz: drive frequency [Hz].
-        amp_deg: drive amplitude [deg].
-        control_timestep: the environment's control interval [s] (the drive's clock).
-        ramp_s: raised-cosine amplitude ramp at the start [s].
-        load_ohm: load resistance to hold [ohm].
-    """
-
-    def __init__(self, freq_hz: float, amp_deg: float, control_timestep: float, ramp_s: float = 2.0,
-                 load_ohm: float = 1200.0):
-        self.w = 2 * math.pi * freq_hz
-        self.amp = math.radians(amp_deg)
-        self.dt, self.ramp_s, self.load_ohm = control_timestep, ramp_s, load_ohm
-        self._k = 0
-
-    def reference(self, t: float) -> float:
-        """The ramped reference angle at t [s] [rad]."""
-        envelope = 0.5 * (1 - math.cos(math.pi * max(t, 0.0) / self.ramp_s)) if t < self.ramp_s else 1.0
-        return self.amp * envelope * math.sin(self.w * t)
-
-    def target(self, time_step) -> float:
-        """The reference at the end of the coming control step [rad] (advances the clock)."""
-        self._k = 0 if time_step.first() else self._k + 1
-        return self.reference((self._k + 1) * self.dt)
-
-    @property
-    def now(self) -> float:
-        """Time of the last time step given to :meth:`target` [s]."""
-        return self._k * self.dt
-
-    def __call__(self, time_step) -> np.ndarray:
-        return np.array([self.target(time_step), self.load_ohm])
-
-
-def tracking_error(out: dict[str, np.ndarray], drive: SinusoidDrive) -> np.ndarray:
-    """Arm angle minus the reference at each control step of a rollout [rad]."""
-    return out["arm_angle"][:, 0] - np.array([drive.reference(t) for t in out["time"]])
-
-
-def steady_rms(out: dict[str, np.ndarray], drive: SinusoidDrive) -> float:
-    """RMS tracking error after the ramp [rad]."""
-    sel = out["time"] >= drive.ramp_s
-    return float(np.sqrt(np.mean(tracking_error(out, drive)[sel] ** 2)))
+from mgs_mj.control.controllers import SinusoidDrive, steady_rms, tracking_error
 
 
 def main(argv: list[str] | None = None) -> int:

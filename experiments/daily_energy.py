@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 from mgs_mj.motion import human  # noqa: E402
 from mgs_mj.studies.experiment import experiment_parser, experiment_sweep  # noqa: E402
-from mgs_mj.studies.spec import Imu, grid  # noqa: E402
+from mgs_mj.studies.spec import grid  # noqa: E402
 
 MIX_H = {"sleep": 8.0, "still_real": 10.25, "office_real": 4.0, "slow_walk": 1.0, "fast_walk": 0.5, "jog": 0.25}
 KINETRON_J = 0.600
@@ -70,7 +70,7 @@ def main() -> int:
         except FileNotFoundError as exc:
             print(f"daily_energy: {task} needs {exc}; counted as 0 W", file=sys.stderr)
             continue
-        specs[task] = grid([Imu(label, t) for label, t in tables], (LOAD_OHM,), ("hybrid",))
+        specs[task] = grid([t.named(label) for label, t in tables], (LOAD_OHM,), ("hybrid",))
     res = experiment_sweep([s for v in specs.values() for s in v], args, reuse=[args.reuse])
     by_key = {r["key"]: r for r in res.rows}
     power = {t: np.array([[by_key[s.key]["mean_power_W"], by_key[s.key]["bound_W"]] for s in v])

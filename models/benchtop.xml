@@ -7,7 +7,7 @@
      the housing to the pivot (docs/model.md: at rest the weight hangs at -90 deg).
 
      The stepper is a kinematic drive: each step the hook sets the arm to the
-     stepper's rotor trajectory (mgs_mj/stepper.py: the commanded sinusoid, quantised
+     stepper's rotor trajectory (mgs_mj/motion/stepper.py: the commanded sinusoid, quantised
      to the microstep when asked) and applies the feed-forward torque for its
      acceleration through a large armature, so the weight sees exactly the arm's
      motion. Units: SI (m, kg, s, rad). -->
@@ -15,7 +15,7 @@
   <include file="common/materials.xml"/>
   <compiler angle="radian" autolimits="true"/>
   <!-- dt 5e-4 s for the rigid bodies; the generator rotor is sub-stepped inside the
-       hook (mgs_mj/plugin.py). noslip removes frictionloss creep at watch scale. -->
+       hook (mgs_mj/sim/coupling.py). noslip removes frictionloss creep at watch scale. -->
   <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81" noslip_iterations="10">
     <flag contact="disable"/>  <!-- no contacts in this rig; skipping collision saves ~1 us/step -->
   </option>

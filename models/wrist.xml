@@ -5,7 +5,7 @@
      (w_z) act on the weight (eq. (3)), so the base has two slides and a hinge in the
      housing plane. Gravity is off: the IMU's specific force already contains it, and
      with g = 0 a base whose acceleration is R(theta) f gives the weight exactly the
-     inertial load of a housing that reads f. The hook (mgs_mj/plugin.py) prescribes
+     inertial load of a housing that reads f. The hook (mgs_mj/sim/coupling.py) prescribes
      the three base joints each step (feed-forward through large armatures, position
      and velocity reset to the drive), so the slides never drift. Units: SI. -->
 <mujoco model="mgs_wrist">

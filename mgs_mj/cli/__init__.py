@@ -144,8 +144,8 @@ def _cmd_imu(args: argparse.Namespace) -> int:
         table = rec.imu
     else:
         table = read_imu_csv(src)
-    exc = table.to_excitation()
-    duration = args.duration or exc.duration_s
+    exc = table
+    duration = args.duration or exc.span_s
     out = args.out or Path("runs") / f"imu-{src.stem or src.name}-{args.load:g}ohm-{params.damping}"
     return _run_and_write(lambda **kw: run(exc, params, args.load, duration, timestep=args.timestep,
                                            progress=_progress(args, "imu"), **kw), out, args, f"imu {src}",

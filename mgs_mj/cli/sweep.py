@@ -8,7 +8,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mgs_mj.studies.spec import Bench, Imu, RunSpec, grid
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
+from mgs_mj.studies.spec import RunSpec, grid
 from mgs_mj.studies.sweep import run_sweep
 from mgs_mj.studies.table import BASE_INPUTS, OUTPUTS
 
@@ -80,21 +81,21 @@ def specs_from_args(args: argparse.Namespace) -> list[RunSpec]:
         excitations = [_imu_source(p) for p in args.imu]
         durations = args.duration or [None]
     else:
-        excitations = [Bench(f, a) for f in (args.freq or [1.1]) for a in (args.amp or [25.0])]
+        excitations = [BenchExcitation(f, a) for f in (args.freq or [1.1]) for a in (args.amp or [25.0])]
         durations = args.duration or [40.0]
     return [s for d in durations
             for s in grid(excitations, args.load, dampings, params, d, args.timestep)]
 
 
-def _imu_source(path: Path) -> Imu:
+def _imu_source(path: Path) -> ImuTable:
     from mgs_mj.io.reader import read_imu_csv, read_recording
 
     if path.is_dir():
         rec = read_recording(path)
         if rec.imu is None:
             raise ValueError(f"{path}: recording excitation is {rec.excitation!r}, not 'imu'")
-        return Imu(path.name, rec.imu)
-    return Imu(path.name, read_imu_csv(path))
+        return rec.imu.named(path.name)
+    return read_imu_csv(path).named(path.name)
 
 
 def format_rows(rows: Sequence[dict[str, Any]], limit: int = 60) -> str:

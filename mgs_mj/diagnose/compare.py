@@ -28,7 +28,8 @@ import numpy as np
 
 from mgs_mj.diagnose.effects import Model, axis_table
 from mgs_mj.diagnose.features import Feature, VoltageFeatures, voltage_features
-from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
+from mgs_mj.io.recording import BenchtopSpec, Recording
+from mgs_mj.motion.excitation import ImuTable
 
 FLOORS = {  # feature name or family -> (relative, absolute) model-error floor
     "count": (0.03, 1.0),
@@ -140,8 +141,8 @@ def simulate_record(spec: RecordSpec, model: Model, steps: tuple[float, float] =
         params = params.replace(arm_length_m=b.arm_length_m)  # the recording's rig
         duration = spec.duration_s
     else:
-        exc = axis_table(spec.imu, model.imu_offset_m).to_excitation()
-        duration = min(spec.duration_s, exc.duration_s)
+        exc = axis_table(spec.imu, model.imu_offset_m)
+        duration = min(spec.duration_s, exc.span_s)
     res = run(exc, params, spec.load_ohm, duration, timestep=timestep, rotor_substep=min(timestep, substep),
               voltage_rate_hz=spec.rate_hz)
     return res.v_load

@@ -24,7 +24,7 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from mgs_mj.io.recording import ImuTable
+from mgs_mj.motion.excitation import ImuTable
 from mgs_mj.params import Params
 
 LEVELS = ("excitation", "waveform", "both")
@@ -204,12 +204,12 @@ CATALOGUE: tuple[Effect, ...] = (
            (EffectParam("b_gt2_Nms2", "N m s^2", 0.0, 3e-11, 3e-12, 5e-13),),
            "damping that grows with speed: lower peak voltage and frequency at the pulse peak, little "
            "change in the later decay",
-           "Section IV A, Fig. 8: 'nonlinear time-varying damping pattern that exists in the later decay'"),
+           "Section IV A, Fig. 6: 'nonlinear time-varying damping pattern that exists in the later decay'"),
     Effect("rotor_coulomb", "dry friction on the rotor and gear train", "waveform",
            (EffectParam("T_cgt_Nm", "N m", 0.0, 5e-6, 5e-7, 1e-7),),
            "a constant drag that matters when the rotor is slow: the later decay and ringing die early, "
            "the pulse peak is unchanged",
-           "Section IV A, Fig. 8: the later decay is not matched by a viscous rotor damper"),
+           "Section IV A, Fig. 6: the later decay is not matched by a viscous rotor damper"),
     Effect("detent_imbalance", "a well-to-well detent imbalance (a manufacturing imperfection)", "waveform",
            (EffectParam("detent_asym", "-", 0.0, 0.8, 0.2, 0.04),),
            "break-away torque depends on the rotor's resting well: pulse energies split into two "

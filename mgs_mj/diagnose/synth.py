@@ -24,8 +24,8 @@ import math
 import numpy as np
 
 from mgs_mj.diagnose.effects import offset_table
-from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
-from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.io.recording import BenchtopSpec, Recording
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable, swing_arm_inertial
 from mgs_mj.params import Params
 
 INTEGRATORS = ("default", "fine", "reference")
@@ -78,8 +78,8 @@ def arm_swing_table(cond: Condition, g_m_s2: float = 9.81) -> ImuTable:
     th = env * s
     thd = envd * s + env * w * c
     thdd = envdd * s + 2 * envd * w * c - env * w * w * s
-    r = cond.imu_radius_m
-    fx, fy = r * thdd + g_m_s2 * np.sin(th), r * thd**2 + g_m_s2 * np.cos(th)
+    r = cond.imu_radius_m  # a pendulum of this radius: the swing arm's kinematics
+    fx, fy, _, _ = swing_arm_inertial(th, thd, thdd, r, g_m_s2)
     cm, sm = math.cos(math.radians(cond.mount_deg)), math.sin(math.radians(cond.mount_deg))
     acc = np.column_stack([cm * fx + sm * fy, -sm * fx + cm * fy, np.zeros(n)])
     gyro = np.column_stack([np.zeros(n), np.zeros(n), thd])
@@ -94,7 +94,7 @@ def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
     if cond.kind == "benchtop":
         exc, params = BenchExcitation(cond.freq_hz, cond.amp_deg), params.replace(arm_length_m=cond.arm_length_m)
     else:
-        exc = table.to_excitation()
+        exc = table
     n = int(round(cond.duration_s * rate_hz)) + 1
     if integrator == "reference":
         from mgs_mj.sim.reference import simulate_reference

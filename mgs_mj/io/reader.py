@@ -44,12 +44,12 @@ from mgs_mj.io.recording import (
     RATE_REL_TOL,
     VOLTAGE_HEADER,
     BenchtopSpec,
-    ImuTable,
     Recording,
     RecordingError,
     _one_line,
     _show,
 )
+from mgs_mj.motion.excitation import ImuTable
 
 # ------------------------------------------------------------------------------------ meta.json
 

@@ -47,8 +47,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable, float_array
+
 if TYPE_CHECKING:
-    from mgs_mj.motion.excitation import BenchExcitation, ImuExcitation
     from mgs_mj.params import Params
 
 
@@ -119,17 +120,17 @@ class RecordingError(ValueError):
 
 
 @dataclasses.dataclass(frozen=True)
-class BenchtopSpec:
-    """The swing-arm drive of a benchtop run: arm angle amp_deg * sin(2 pi freq_hz t) from vertical.
+class BenchtopSpec(BenchExcitation):
+    """A recording's bench-top block: the swing-arm drive (a :class:`BenchExcitation`,
+    arm angle amp_deg * sin(2 pi freq_hz t) from vertical) and the rig's arm length.
 
     Attributes:
         freq_hz: drive frequency [Hz], finite, > 0.
         amp_deg: drive amplitude [deg], in (0, 180).
-        arm_length_m: pivot-to-housing distance [m], > 0.
+        arm_length_m: pivot-to-housing distance [m], > 0 (the simulation reads it through
+            :meth:`Recording.rig`).
     """
 
-    freq_hz: float
-    amp_deg: float
     arm_length_m: float = 0.5
 
     def __post_init__(self) -> None:
@@ -145,68 +146,8 @@ class BenchtopSpec:
             raise ValueError(f"BenchtopSpec.amp_deg must be < 180, got {self.amp_deg!r}")
 
     def to_excitation(self) -> BenchExcitation:
-        """The :class:`mgs_mj.motion.excitation.BenchExcitation` this spec describes (the arm
-        length is the rig's, see :meth:`Recording.rig`)."""
-        from mgs_mj.motion.excitation import BenchExcitation
-
+        """The drive alone (the arm length is the rig's, see :meth:`Recording.rig`)."""
         return BenchExcitation(self.freq_hz, self.amp_deg)
-
-
-def _float_array(value: Any, name: str, ndim: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.ndim != ndim:
-        raise ValueError(f"{name} must be a {ndim}-D array, got shape {arr.shape}")
-    return arr
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class ImuTable:
-    """A raw 6-axis IMU table on the housing (the content of imu.csv).
-
-    Attributes:
-        t_s: sample times (N,) [s], uniform and increasing.
-        acc: accelerometer specific force (N, 3) [m/s^2], housing frame (reads +9.81 up at rest).
-        gyro: gyroscope angular rate (N, 3) [rad/s], housing frame.
-
-    Equality compares the arrays exactly.
-    """
-
-    t_s: np.ndarray
-    acc: np.ndarray
-    gyro: np.ndarray
-
-    def __post_init__(self) -> None:
-        t = _float_array(self.t_s, "ImuTable.t_s", 1)
-        acc = _float_array(self.acc, "ImuTable.acc", 2)
-        gyro = _float_array(self.gyro, "ImuTable.gyro", 2)
-        if t.size < 2 or acc.shape != (t.size, 3) or gyro.shape != (t.size, 3):
-            raise ValueError(f"ImuTable needs t_s (N>=2,), acc (N,3), gyro (N,3); "
-                             f"got {t.shape}, {acc.shape}, {gyro.shape}")
-        object.__setattr__(self, "t_s", t)
-        object.__setattr__(self, "acc", acc)
-        object.__setattr__(self, "gyro", gyro)
-
-    @property
-    def rate_hz(self) -> float:
-        """Mean sample rate [Hz]."""
-        return (self.t_s.size - 1) / float(self.t_s[-1] - self.t_s[0])
-
-    @property
-    def span_s(self) -> float:
-        """Time from the first to the last sample [s]."""
-        return float(self.t_s[-1] - self.t_s[0])
-
-    def to_excitation(self) -> ImuExcitation:
-        """The :class:`mgs_mj.motion.excitation.ImuExcitation` interpolating this table."""
-        from mgs_mj.motion.excitation import ImuExcitation
-
-        return ImuExcitation(self.t_s, self.acc, self.gyro)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, ImuTable):
-            return NotImplemented
-        return all(np.array_equal(a, b) for a, b in
-                   ((self.t_s, other.t_s), (self.acc, other.acc), (self.gyro, other.gyro)))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -254,8 +195,8 @@ class Recording:
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"Recording.{name} must be finite and > 0, got {value!r}")
             object.__setattr__(self, name, value)
-        t = _float_array(self.t_s, "Recording.t_s", 1)
-        v = _float_array(self.v_load_V, "Recording.v_load_V", 1)
+        t = float_array(self.t_s, "Recording.t_s", 1)
+        v = float_array(self.v_load_V, "Recording.v_load_V", 1)
         if t.size < 2 or v.shape != t.shape:
             raise ValueError(f"Recording.t_s and v_load_V must be 1-D of equal length >= 2, "
                              f"got {t.shape} and {v.shape}")
@@ -272,8 +213,8 @@ class Recording:
         if self.arm is not None:
             if len(self.arm) != 2:
                 raise ValueError("Recording.arm must be a pair (t_s, arm_angle_rad)")
-            at = _float_array(self.arm[0], "Recording.arm[0]", 1)
-            aa = _float_array(self.arm[1], "Recording.arm[1]", 1)
+            at = float_array(self.arm[0], "Recording.arm[0]", 1)
+            aa = float_array(self.arm[1], "Recording.arm[1]", 1)
             if at.size < 2 or aa.shape != at.shape:
                 raise ValueError(f"Recording.arm arrays must be 1-D of equal length >= 2, "
                                  f"got {at.shape} and {aa.shape}")
@@ -300,13 +241,13 @@ class Recording:
         """Mean voltage sample rate [Hz]."""
         return (self.t_s.size - 1) / float(self.t_s[-1] - self.t_s[0])
 
-    def to_excitation(self) -> BenchExcitation | ImuExcitation:
+    def to_excitation(self) -> BenchExcitation | ImuTable:
         """The excitation model (mgs_mj.motion.excitation) that drove this run."""
         if self.excitation == "benchtop":
             assert self.benchtop is not None
             return self.benchtop.to_excitation()
         assert self.imu is not None
-        return self.imu.to_excitation()
+        return self.imu
 
     def rig(self, params: Params) -> Params:
         """``params`` on this recording's rig: a bench-top recording's arm length

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from mgs_mj.io.reader import read_recording
-from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording
-from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.io.recording import BenchtopSpec, Recording
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
 from mgs_mj.sim import coupling
 from mgs_mj.sim.coupling import TRACE_COLUMNS
 from mgs_mj.sim.simulate import Result

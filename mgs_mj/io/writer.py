@@ -25,16 +25,8 @@ from mgs_mj.io.reader import (
     read_imu_csv,
     read_recording,
 )
-from mgs_mj.io.recording import (
-    _WRITE_BLOCK,
-    ARM_HEADER,
-    FORMAT,
-    IMU_HEADER,
-    VOLTAGE_HEADER,
-    ImuTable,
-    Recording,
-    RecordingError,
-)
+from mgs_mj.io.recording import _WRITE_BLOCK, ARM_HEADER, FORMAT, IMU_HEADER, VOLTAGE_HEADER, Recording, RecordingError
+from mgs_mj.motion.excitation import ImuTable
 
 
 def _time_format(t: np.ndarray) -> str:

@@ -16,7 +16,10 @@ spline's derivative, is continuous).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import math
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -41,6 +44,11 @@ class BenchExcitation:
     freq_hz: float
     amp_deg: float
 
+    @property
+    def label(self) -> str:
+        """A name for tables and reports (a sweep's run key uses it)."""
+        return f"bench {self.freq_hz:g} Hz {self.amp_deg:g} deg"
+
     def arm(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arm angle [rad], rate [rad/s] and acceleration [rad/s^2] at t."""
         w = 2 * math.pi * self.freq_hz
@@ -61,45 +69,94 @@ def swing_arm_inertial(th, thd, thdd, arm_length_m: float, g_m_s2: float) -> tup
     return arm_length_m * thdd + g_m_s2 * np.sin(th), arm_length_m * thd**2 + g_m_s2 * np.cos(th), thd, thdd
 
 
-@dataclasses.dataclass(frozen=True)
-class ImuExcitation:
-    """A raw 6-axis IMU table on the housing (mgs-recording/1 ``imu.csv``).
+def float_array(value: Any, name: str, ndim: int) -> np.ndarray:
+    """``value`` as a float64 array of ``ndim`` dimensions (ValueError naming ``name`` otherwise)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != ndim:
+        raise ValueError(f"{name} must be a {ndim}-D array, got shape {arr.shape}")
+    return arr
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ImuTable:
+    """A raw 6-axis IMU table on the housing (the content of mgs-recording/1 ``imu.csv``),
+    and the excitation it makes: C2 cubic splines through it give the inputs of eq. (5).
 
     Attributes:
-        t_s: sample times [s], uniform, increasing.
-        acc: specific force (N, 3) [m/s^2] in the housing frame.
-        gyro: angular rate (N, 3) [rad/s] in the housing frame.
+        t_s: sample times (N,) [s], uniform and increasing.
+        acc: accelerometer specific force (N, 3) [m/s^2], housing frame (reads +9.81 up at rest).
+        gyro: gyroscope angular rate (N, 3) [rad/s], housing frame.
+        label: a name for tables and reports (not part of equality).
+
     Only the in-plane specific force (x, y) and the rate about z act on the weight.
+    Equality compares the arrays exactly.
     """
 
     t_s: np.ndarray
     acc: np.ndarray
     gyro: np.ndarray
+    label: str = ""
 
     def __post_init__(self) -> None:
-        t = np.asarray(self.t_s, float)
-        object.__setattr__(self, "_fx", CubicSpline(t, np.asarray(self.acc)[:, 0]))
-        object.__setattr__(self, "_fy", CubicSpline(t, np.asarray(self.acc)[:, 1]))
-        object.__setattr__(self, "_wz", CubicSpline(t, np.asarray(self.gyro)[:, 2]))
-        object.__setattr__(self, "_thz", self._wz.antiderivative())
+        t = float_array(self.t_s, "ImuTable.t_s", 1)
+        acc = float_array(self.acc, "ImuTable.acc", 2)
+        gyro = float_array(self.gyro, "ImuTable.gyro", 2)
+        if t.size < 2 or acc.shape != (t.size, 3) or gyro.shape != (t.size, 3):
+            raise ValueError(f"ImuTable needs t_s (N>=2,), acc (N,3), gyro (N,3); "
+                             f"got {t.shape}, {acc.shape}, {gyro.shape}")
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "acc", acc)
+        object.__setattr__(self, "gyro", gyro)
 
     @property
-    def duration_s(self) -> float:
-        """Time covered by the table [s]."""
+    def rate_hz(self) -> float:
+        """Mean sample rate [Hz]."""
+        return (self.t_s.size - 1) / float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def span_s(self) -> float:
+        """Time from the first to the last sample [s]."""
         return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def sha256(self) -> str:
+        """Digest of the table's arrays (a sweep's run key)."""
+        h = hashlib.sha256()
+        for a in (self.t_s, self.acc, self.gyro):
+            h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
+        return h.hexdigest()[:20]
+
+    def named(self, label: str) -> ImuTable:
+        """The same table under another label."""
+        return dataclasses.replace(self, label=label)
+
+    @functools.cached_property
+    def _splines(self) -> tuple[CubicSpline, ...]:
+        t = self.t_s
+        wz = CubicSpline(t, self.gyro[:, 2])
+        return CubicSpline(t, self.acc[:, 0]), CubicSpline(t, self.acc[:, 1]), wz, wz.antiderivative()
 
     def heading(self, t: np.ndarray | float) -> np.ndarray:
         """Housing rotation about z since the first sample, the integral of w_z [rad]."""
-        return self._thz(np.asarray(t) + self.t_s[0])
+        return self._splines[3](np.asarray(t) + self.t_s[0])
 
     def inertial(self, t: np.ndarray | float, rig: Params | None = None) -> tuple[np.ndarray, ...]:
         """(f_x, f_y, w_z, wd_z) at t (t from the first sample); the table is the
         housing's own motion, so the rig's geometry (``rig``) does not enter."""
+        fx, fy, wz, _ = self._splines
         tt = np.asarray(t) + self.t_s[0]
-        return self._fx(tt), self._fy(tt), self._wz(tt), self._wz(tt, 1)
+        return fx(tt), fy(tt), wz(tt), wz(tt, 1)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ImuTable):
+            return NotImplemented
+        return all(np.array_equal(a, b) for a, b in
+                   ((self.t_s, other.t_s), (self.acc, other.acc), (self.gyro, other.gyro)))
+
+    __hash__ = None  # arrays: not hashable
 
 
-Excitation = BenchExcitation | ImuExcitation
+Excitation = BenchExcitation | ImuTable
 
 
 def rest_angle(excitation: Excitation, rig: Params) -> float:
@@ -113,6 +170,7 @@ def inertial_torque(excitation: Excitation, params: Params, t: np.ndarray | floa
                     phi: np.ndarray | float) -> np.ndarray:
     """Inertial torque on the weight of ``params`` about its axis, A of eq. (5) [N m]."""
     fx, fy, _, wdz = excitation.inertial(t, params)
-    args = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (fx, fy, wdz, phi)))
+    args = [np.ascontiguousarray(a) for a in np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (fx, fy, wdz, phi)))]
     A = inertial_load(params.m_kg * params.L_m, params.J_w, *args)
     return A if np.ndim(t) or np.ndim(phi) else float(A[0])

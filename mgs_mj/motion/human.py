@@ -75,7 +75,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from mgs_mj.io.recording import ImuTable
+from mgs_mj.motion.excitation import ImuTable
 
 G0 = 9.80665
 """Standard gravity [m/s^2] (unit conversion g -> m/s^2)."""
@@ -311,7 +311,6 @@ def basicmotions(activity: str, rate_hz: float = 100.0) -> list[tuple[str, ImuTa
 
 
 WATCH_FILE = "data/watch_dataset.npy"
-WATCH_EXERCISES = ("PEN", "ABD", "FEL", "IR", "ER", "TRAP", "ROW")
 
 
 def watch_physio(per_exercise: int = 2) -> list[tuple[str, ImuTable]]:

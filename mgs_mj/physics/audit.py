@@ -1,4 +1,4 @@
-"""The energy audit of a run (docs/model.md, "Energy audit"), from the mechanism state.
+"""The energy audit of a run (docs/model.md, section 11), from the mechanism state.
 
 Work of the inertial load on the weight = weight viscous + Coulomb losses + rotor
 losses + coil and load energy + change in stored energy (weight kinetic, spring,

@@ -1,6 +1,6 @@
 """Two-ratchet mechanical rectifier with backlash deadband and anti-return click.
 
-docs/model.md, "Mechanical rectifier": a window of total width D = deadband
+docs/model.md, section 7 "The two-ratchet rectifier": a window of total width D = deadband
 travels with the weight. Inside it the weight is free (eq. (5)). At the + edge
 moving + (or the - edge moving -) a ratchet is engaged: the spring end beta
 advances by |dphi| / eta1 and the weight feels tau_s / eta1 against its motion

@@ -18,7 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mgs_mj.motion.excitation import BenchExcitation, Excitation, ImuExcitation, rest_angle
+from mgs_mj.motion.excitation import BenchExcitation, Excitation, ImuTable, rest_angle
 from mgs_mj.motion.stepper import Stepper
 from mgs_mj.params import Params, ParamsError
 from mgs_mj.physics import layout
@@ -134,7 +134,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
 
     Args:
-        excitation: a :class:`BenchExcitation` (swing arm) or :class:`ImuExcitation`.
+        excitation: a :class:`BenchExcitation` (swing arm) or :class:`ImuTable`.
         params: model parameters (nominal hybrid when None).
         load_ohm: load resistance R_l [ohm], > 0.
         duration_s: simulated time [s], > 0 (an IMU table must cover it).
@@ -248,5 +248,5 @@ def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep) -
             raise ParamsError(f"{name} must be a finite number > 0, got {v!r}")
     if rotor_substep > timestep:
         raise ParamsError(f"rotor_substep ({rotor_substep}) must not exceed timestep ({timestep})")
-    if isinstance(excitation, ImuExcitation) and duration_s > excitation.duration_s + 1e-9:
-        raise ParamsError(f"duration_s={duration_s} exceeds the IMU table's {excitation.duration_s:.3f} s")
+    if isinstance(excitation, ImuTable) and duration_s > excitation.span_s + 1e-9:
+        raise ParamsError(f"duration_s={duration_s} exceeds the IMU table's {excitation.span_s:.3f} s")

@@ -8,7 +8,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from mgs_mj.studies.spec import Imu, RunSpec, grid
+from mgs_mj.studies.spec import RunSpec, grid
 from mgs_mj.studies.sweep import SweepResult, run_sweep
 from mgs_mj.studies.table import RESULTS_NAME
 
@@ -51,7 +51,7 @@ def treadmill_study(name: str, description: str, param: str, values: Sequence[fl
     ap.add_argument("--duration", type=float, default=60.0, help="run length [s] (60)")
     ap.add_argument("--load", type=float, default=550.0, help="load resistance [ohm] (550)")
     args = ap.parse_args()
-    tasks = {task: [Imu(label, t) for label, t in human.task_tables(task, "wrist", args.subjects, args.duration)]
+    tasks = {task: [t.named(label) for label, t in human.task_tables(task, "wrist", args.subjects, args.duration)]
              for task in human.TREADMILL_MPH}
     specs = {task: grid(src, (args.load,), ("hybrid",), {param: values}) for task, src in tasks.items()}
     res = experiment_sweep([s for v in specs.values() for s in v], args)

@@ -1,5 +1,5 @@
-"""Run specifications: one run's full input (:class:`RunSpec`), its excitation
-(:class:`Bench` sinusoid or :class:`Imu` table), its key, and grids of them."""
+"""Run specifications: one run's full input (:class:`RunSpec`: excitation, load, damping,
+parameter overrides, duration, timestep), its key, and grids of them."""
 
 from __future__ import annotations
 
@@ -9,39 +9,8 @@ import itertools
 import json
 from collections.abc import Iterable, Sequence
 
-import numpy as np
-
-from mgs_mj.io.recording import ImuTable
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
 from mgs_mj.params import Params
-
-
-# ---- run specs ------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True)
-class Bench:
-    """The bench swing arm, th = amp sin(2 pi f t) (arm length and g from the params)."""
-
-    freq_hz: float
-    amp_deg: float
-
-    @property
-    def label(self) -> str:
-        return f"bench {self.freq_hz:g} Hz {self.amp_deg:g} deg"
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class Imu:
-    """A named 6-axis IMU table (housing frame, specific force incl. gravity)."""
-
-    label: str
-    table: ImuTable
-
-    @property
-    def sha256(self) -> str:
-        """Digest of the table's arrays (part of the run key)."""
-        h = hashlib.sha256()
-        for a in (self.table.t_s, self.table.acc, self.table.gyro):
-            h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
-        return h.hexdigest()[:20]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,7 +18,7 @@ class RunSpec:
     """One run's full input.
 
     Attributes:
-        excitation: a :class:`Bench` sinusoid or an :class:`Imu` table.
+        excitation: the bench sinusoid (:class:`BenchExcitation`) or a labelled :class:`ImuTable`.
         load_ohm: load resistance [ohm].
         damping: ``"hybrid"`` or ``"viscous"`` weight damping set.
         params: overrides ``((name, value), ...)`` applied with ``Params.replace``;
@@ -58,7 +27,7 @@ class RunSpec:
         timestep: MuJoCo step [s].
     """
 
-    excitation: Bench | Imu
+    excitation: BenchExcitation | ImuTable
     load_ohm: float = 1200.0
     damping: str = "hybrid"
     params: tuple[tuple[str, float], ...] = ()
@@ -72,28 +41,19 @@ class RunSpec:
         p = Params.nominal(self.damping).replace(**over)
         return p.scaled(scale) if scale is not None else p
 
-    def build_excitation(self, params: Params):
-        """The excitation object the simulator takes."""
-        from mgs_mj.motion.excitation import BenchExcitation
-
-        ex = self.excitation
-        if isinstance(ex, Bench):
-            return BenchExcitation(ex.freq_hz, ex.amp_deg)
-        return ex.table.to_excitation()
-
     @property
     def duration(self) -> float:
         """The resolved simulated time [s]."""
         if self.duration_s is not None:
             return float(self.duration_s)
-        if isinstance(self.excitation, Bench):
+        if isinstance(self.excitation, BenchExcitation):
             raise ValueError(f"{self.excitation.label}: a bench run needs a duration")
-        return self.excitation.table.span_s
+        return self.excitation.span_s
 
     def inputs(self) -> dict[str, str]:
         """The row's input columns as the text written to the table ('' = not set)."""
         ex = self.excitation
-        bench = isinstance(ex, Bench)
+        bench = isinstance(ex, BenchExcitation)
         cols = {"excitation": ex.label, "freq_hz": _text(ex.freq_hz) if bench else "",
                 "amp_deg": _text(ex.amp_deg) if bench else "", "imu_sha256": "" if bench else ex.sha256,
                 "load_ohm": _text(float(self.load_ohm)), "damping": self.damping,
@@ -129,7 +89,7 @@ def _text(v: float) -> str:
     return repr(float(v))
 
 
-def grid(excitations: Iterable[Bench | Imu], loads: Iterable[float] = (1200.0,),
+def grid(excitations: Iterable[BenchExcitation | ImuTable], loads: Iterable[float] = (1200.0,),
          dampings: Iterable[str] = ("hybrid",), params: dict[str, Sequence[float]] | None = None,
          duration_s: float | None = None, timestep: float = 5e-4) -> list[RunSpec]:
     """The cartesian product of excitations x loads x dampings x parameter values."""

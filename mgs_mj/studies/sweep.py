@@ -50,7 +50,7 @@ def simulate_spec(spec: RunSpec, keep_dir: str | None = None) -> dict[str, float
 
     params = spec.build_params()
     try:
-        res = run(spec.build_excitation(params), params, spec.load_ohm, spec.duration, timestep=spec.timestep)
+        res = run(spec.excitation, params, spec.load_ohm, spec.duration, timestep=spec.timestep)
     except Exception as exc:  # re-raised plain: the simulator's errors carry state that need not pickle
         raise ValueError(f"{type(exc).__name__}: {exc}") from None
     if keep_dir is not None:
@@ -68,7 +68,7 @@ def bound_spec(spec: RunSpec) -> dict[str, float]:
     from mgs_mj.physics.bound import harvester_bound
 
     params = spec.build_params()
-    b = harvester_bound(spec.build_excitation(params), params, spec.duration)
+    b = harvester_bound(spec.excitation, params, spec.duration)
     return {"bound_W": b.power_W, "bound_b_e_Nms": b.b_e_Nms}
 
 

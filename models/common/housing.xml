@@ -5,7 +5,7 @@
      phi = joint "weight_hinge" (rad, relative to the housing).
 
      Values are the nominal Kinetron MGS (paper Table I, nominal-params.json); the
-     loader (mgs_mj/model.py) rewrites mass, inertia, eccentricity and bearing damping
+     loader (mgs_mj/sim/model.py) rewrites mass, inertia, eccentricity and bearing damping
      from mgs_mj.Params, so these numbers document the nominal model and a model
      loaded bare from XML is the nominal one. -->
 <mujoco>
@@ -21,7 +21,7 @@
          eccentricity L = 6.6e-3 m. Bearing losses of eq. (5): viscous b_m as joint
          damping (hybrid set 1.5e-6 N m s; viscous-only set 3e-5 N m s); Coulomb T_c
          (hybrid 7.5e-5 N m) as frictionloss, which the hook also uses, with a bias
-         torque, for the one-way ratchet band (mgs_mj/plugin.py). solreffriction is
+         torque, for the one-way ratchet band (mgs_mj/sim/coupling.py). solreffriction is
          stiff (clamped to 2 dt) and the model uses noslip so the weight sticks
          instead of creeping (notes: frictionloss creep). -->
     <body name="weight" pos="0 0 0.002">
@@ -44,7 +44,7 @@
     </body>
 
     <!-- Generating rotor (Table I): 14-pole magnet, I_gt = 5.5e-11 kg m^2, p = 7.
-         Display of alpha (rad); its dynamics are eq. (12) in mgs_mj/mechanism. -->
+         Display of alpha (rad); its dynamics are eq. (12) in mgs_mj/physics/generator.py. -->
     <body name="rotor" gravcomp="1" pos="0.008 -0.008 -0.002">
       <joint name="rotor_hinge" class="display_joint"/>
       <inertial pos="0 0 0" mass="1e-4" diaginertia="2.75e-11 2.75e-11 5.5e-11"/>

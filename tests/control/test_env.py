@@ -2,24 +2,18 @@
 determinism, fresh observations; then the same physics as the testbench, and the
 example controllers (sinusoid tracking, missed steps, load tracking)."""
 
-import importlib
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from dm_control.rl import control
 
 from mgs_mj.control import env as mgs_env
+from mgs_mj.control.controllers import SinusoidDrive, compare_loads, rewound, steady_rms
 from mgs_mj.control.stepper_motor import StepperMotor
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params
 from mgs_mj.sim.simulate import run
-
-sys.path.append(str(Path(__file__).resolve().parents[2] / "experiments"))
-tracking = importlib.import_module("controller_tracking")  # the example controllers
-mppt = importlib.import_module("controller_load_mppt")
 
 
 def _random_actions(env, rng, n):
@@ -53,7 +47,7 @@ def test_every_spec_name_is_in_the_docstring_tables():
 
 def test_observations_read_the_quantities_the_table_names():
     env = mgs_env.load(time_limit=6.0, random=0)
-    drive = tracking.SinusoidDrive(1.25, 25.0, env.control_timestep())
+    drive = SinusoidDrive(1.25, 25.0, env.control_timestep())
     ts = env.reset()
     edges = set()
     while not ts.last():
@@ -80,7 +74,7 @@ def test_imu_observations_are_of_the_last_physics_step():
     step): gyro z = arm rate, accelerometer y = R w^2 + g cos th. A reading from the
     start of the 10-ms control step would be off by ~10x these bounds."""
     env = mgs_env.load(time_limit=4.0, random=0)
-    out = mgs_env.rollout(env, tracking.SinusoidDrive(1.25, 25.0, env.control_timestep()))
+    out = mgs_env.rollout(env, SinusoidDrive(1.25, 25.0, env.control_timestep()))
     th, w = out["arm_angle"][1:, 0], out["arm_rate"][1:, 0]
     assert np.max(np.abs(w)) > 2.5
     np.testing.assert_allclose(out["housing_gyro"][1:, 2], w, atol=0.03)
@@ -91,7 +85,7 @@ def test_load_voltage_is_the_emf_share_of_the_rotor_speed():
     """|v| <= R_l / (R_c + R_l) p Phi |alphad| (eq. (14) with |sin| <= 1), and the
     jumps reach volts (docs/model.md: 1.7-3.7 V at the load)."""
     env = mgs_env.load(time_limit=8.0, random=0)
-    out = mgs_env.rollout(env, tracking.SinusoidDrive(1.25, 25.0, env.control_timestep()))
+    out = mgs_env.rollout(env, SinusoidDrive(1.25, 25.0, env.control_timestep()))
     p = Params.nominal()
     bound = 1200.0 / (p.R_c_ohm + 1200.0) * p.pole_pairs * p.Phi_max_Vs * np.abs(out["rotor_speed"][:, 0])
     assert np.all(np.abs(out["load_voltage"][:, 0]) <= bound + 1e-12)
@@ -131,7 +125,7 @@ def test_observations_do_not_share_memory_between_steps():
 
 def test_episode_ends_at_the_time_limit_and_reward_is_the_step_energy():
     env = mgs_env.load(time_limit=3.0, random=0)
-    drive = tracking.SinusoidDrive(1.25, 25.0, env.control_timestep())
+    drive = SinusoidDrive(1.25, 25.0, env.control_timestep())
     out = mgs_env.rollout(env, drive)
     assert len(out["reward"]) == round(3.0 / env.control_timestep())
     assert out["time"][-1] == pytest.approx(3.0)
@@ -175,7 +169,7 @@ def test_the_environment_runs_exactly_the_testbench_physics():
     """simulate.run driven by the arm motion the environment's motor produced gives the
     same jumps and energies to the last bit: the env adds the motor, nothing else."""
     env = mgs_env.load(time_limit=8.0, weight_jitter_deg=0.0)
-    out = mgs_env.rollout(env, tracking.SinusoidDrive(1.25, 25.0, env.control_timestep()))
+    out = mgs_env.rollout(env, SinusoidDrive(1.25, 25.0, env.control_timestep()))
     ph = env.physics
     n = round(env.control_timestep() / ph.timestep())
     x = ph.motor.initial_state()
@@ -191,7 +185,7 @@ def test_the_environment_runs_exactly_the_testbench_physics():
 
 def test_energy_audit_closes_while_the_load_changes():
     env = mgs_env.load(time_limit=10.0, random=0)
-    drive = tracking.SinusoidDrive(1.25, 25.0, env.control_timestep())
+    drive = SinusoidDrive(1.25, 25.0, env.control_timestep())
     loads = iter(np.exp(np.random.default_rng(0).uniform(np.log(300), np.log(5000), 10_000)))
     out = mgs_env.rollout(env, lambda ts: np.array([drive.target(ts), next(loads)]))
     assert out["jumps"][-1, 0] >= 5
@@ -201,21 +195,21 @@ def test_energy_audit_closes_while_the_load_changes():
 # ---- controllers -----------------------------------------------------------------------------
 def test_tracking_drive_follows_1p1_hz_25_deg_within_half_a_degree_rms():
     env = mgs_env.load(time_limit=10.0, random=0)
-    drive = tracking.SinusoidDrive(1.1, 25.0, env.control_timestep())
+    drive = SinusoidDrive(1.1, 25.0, env.control_timestep())
     out = mgs_env.rollout(env, drive)
-    assert math.degrees(tracking.steady_rms(out, drive)) < 0.5
+    assert math.degrees(steady_rms(out, drive)) < 0.5
     assert out["missed_steps"][-1, 0] == 0
     assert np.ptp(out["arm_angle"][out["time"] > drive.ramp_s, 0]) == pytest.approx(math.radians(50.0), rel=0.02)
 
 
 def test_over_aggressive_profile_misses_steps_and_the_environment_says_so():
     env = mgs_env.load(time_limit=6.0, random=0)
-    drive = tracking.SinusoidDrive(2.5, 25.0, env.control_timestep())
+    drive = SinusoidDrive(2.5, 25.0, env.control_timestep())
     out = mgs_env.rollout(env, drive)
     missed = out["missed_steps"][:, 0]
     assert missed[-1] > 0 and missed[-1] % 4 == 0
     assert np.all(np.diff(missed) >= 0)
-    assert math.degrees(tracking.steady_rms(out, drive)) > 5.0  # and the arm really is lost
+    assert math.degrees(steady_rms(out, drive)) > 5.0  # and the arm really is lost
 
 
 def test_a_step_beyond_the_motor_leaves_the_arm_a_tooth_pitch_off_the_command():
@@ -236,7 +230,7 @@ def test_load_controller_beats_the_papers_fixed_loads_on_a_mismatched_generator(
     (~1400 ohm), so beating it says nothing; on the same generator rewound (flux x2,
     R_c x4: identical dynamics at 4x the load, best near 5.6 kohm) the controller has
     to find the load, starting from 1200 ohm."""
-    runs = mppt.compare(mppt.rewound(Params.nominal()), 1.25, 25.0, 60.0, (550.0, 1200.0))
+    runs = compare_loads(rewound(Params.nominal()), 1.25, 25.0, 60.0, (550.0, 1200.0))
     energy = {label: out["harvested_energy"][-1, 0] for label, (out, _) in runs.items()}
     best_fixed = max(energy["550 ohm fixed"], energy["1200 ohm fixed"])
     assert energy["P&O controller"] > 1.1 * best_fixed
@@ -247,7 +241,7 @@ def test_load_controller_beats_the_papers_fixed_loads_on_a_mismatched_generator(
 def test_load_controller_costs_little_where_the_papers_load_is_already_best():
     """On the nominal generator (1200 ohm within 0.3 % of the best) perturbing must not
     cost more than 1 % against the better fixed load."""
-    runs = mppt.compare(Params.nominal(), 1.25, 25.0, 60.0, (550.0, 1200.0))
+    runs = compare_loads(Params.nominal(), 1.25, 25.0, 60.0, (550.0, 1200.0))
     energy = {label: out["harvested_energy"][-1, 0] for label, (out, _) in runs.items()}
     assert energy["P&O controller"] > 0.99 * max(energy["550 ohm fixed"], energy["1200 ohm fixed"])
     assert energy["P&O controller"] > 1.05 * energy["550 ohm fixed"]
@@ -256,7 +250,7 @@ def test_load_controller_costs_little_where_the_papers_load_is_already_best():
 def test_a_non_finite_state_is_a_dm_control_physics_error():
     """Bypassing the task's action check, a NaN load poisons the rotor: the physics stops."""
     env = mgs_env.load(time_limit=5.0, random=0)
-    drive = tracking.SinusoidDrive(1.25, 25.0, env.control_timestep())
+    drive = SinusoidDrive(1.25, 25.0, env.control_timestep())
     ts = env.step(drive(env.reset()))
     env.physics.set_drive(drive.target(ts), float("nan"))
     with pytest.raises(control.PhysicsError, match="non-finite"):

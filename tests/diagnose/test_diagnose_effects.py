@@ -8,8 +8,7 @@ import pytest
 
 from mgs_mj.diagnose.effects import CATALOGUE, LEVELS, Model, axis_table, by_id, offset_table
 from mgs_mj.diagnose.features import voltage_features
-from mgs_mj.io.recording import ImuTable
-from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
 from mgs_mj.params import Params
 from mgs_mj.sim.simulate import run
 

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from mgs_mj.diagnose.inputs import load_recordings
-from mgs_mj.io.recording import BenchtopSpec, ImuTable, Recording, RecordingError
+from mgs_mj.io.recording import BenchtopSpec, Recording, RecordingError
 from mgs_mj.io.writer import write_recording
+from mgs_mj.motion.excitation import ImuTable
 
 
 def _rec(freq=1.25, amp=25.0, arm=0.5, label="", seed=0, arm_csv=None):

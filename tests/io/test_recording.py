@@ -25,8 +25,9 @@ from hypothesis import strategies as st
 
 from mgs_mj.io.atomic import atomic_dir, atomic_write_text
 from mgs_mj.io.reader import read_imu_csv, read_recording
-from mgs_mj.io.recording import FORMAT, BenchtopSpec, ImuTable, Recording, RecordingError
+from mgs_mj.io.recording import FORMAT, BenchtopSpec, Recording, RecordingError
 from mgs_mj.io.writer import write_imu_csv, write_recording
+from mgs_mj.motion.excitation import ImuTable
 
 FUZZ_EXAMPLES = int(os.environ.get("MGS_FUZZ_EXAMPLES", "400"))
 FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, database=None,
@@ -173,7 +174,7 @@ def test_round_trip_imu(tmp_path: Path) -> None:
     assert got.benchtop is None and got.arm is None
     assert got.imu.rate_hz == pytest.approx(200.0)
     assert json.loads((tmp_path / "imu" / "meta.json").read_text())["imu"] == {"file": "imu.csv"}
-    fx, fy, _, _ = got.imu.to_excitation().inertial(0.0)
+    fx, fy, _, _ = got.imu.inertial(0.0)
     assert abs(float(fy) - 10.01) < 0.05  # 9.81 + 0.2 cos(0) + noise
 
 

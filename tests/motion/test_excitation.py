@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 
-from mgs_mj.motion.excitation import BenchExcitation, ImuExcitation, inertial_torque, rest_angle
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable, inertial_torque, rest_angle
 from mgs_mj.params import Params
 
 RIG = Params.nominal()  # the 0.5-m arm, g = 9.81 m/s^2
@@ -39,7 +39,7 @@ def test_imu_spline_reproduces_samples_and_heading():
     t = np.linspace(0, 2, 201)
     acc = np.stack([np.sin(t), 9.81 + 0 * t, 0 * t], axis=1)
     gyro = np.stack([0 * t, 0 * t, np.cos(3 * t)], axis=1)
-    e = ImuExcitation(t, acc, gyro)
+    e = ImuTable(t, acc, gyro)
     fx, fy, wz, wdz = e.inertial(t)
     np.testing.assert_allclose(fx, np.sin(t), atol=1e-12)
     np.testing.assert_allclose(wdz[20:-20], -3 * np.sin(3 * t[20:-20]), atol=1e-3)

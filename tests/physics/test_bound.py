@@ -12,7 +12,7 @@ from mgs_mj.motion import human
 from mgs_mj.motion.excitation import BenchExcitation, inertial_torque, rest_angle
 from mgs_mj.params import Params
 from mgs_mj.physics.bound import damper_power, harvester_bound
-from mgs_mj.studies.spec import Bench, Imu, grid
+from mgs_mj.studies.spec import grid
 from mgs_mj.studies.sweep import run_sweep
 
 
@@ -75,14 +75,14 @@ def test_bound_rejects_bad_input():
 @pytest.mark.slow
 def test_bound_never_below_mgs_power(tmp_path):
     """The whole bench-top grid (48 runs, 40 s) and activity runs: MGS <= bound."""
-    bench = grid([Bench(f, a) for f in (0.8, 0.91, 1.1, 1.25) for a in (12.5, 18.0, 25.0)],
+    bench = grid([BenchExcitation(f, a) for f in (0.8, 0.91, 1.1, 1.25) for a in (12.5, 18.0, 25.0)],
                  (550.0, 1200.0), ("hybrid", "viscous"), duration_s=40.0)
     tables = [human.treadmill(a, s, loc, 40.0) for a in human.TREADMILL_MPH for s in (0, 1) for loc in human.LOCATIONS]
     try:
         tables += human.basicmotions("Walking")[:2] + human.basicmotions("Running")[:2] + human.watch_physio(1)
     except FileNotFoundError:  # the real data packages are optional
         pass
-    acts = grid([Imu(label, t) for label, t in tables], (550.0,), ("hybrid",))
+    acts = grid([t.named(label) for label, t in tables], (550.0,), ("hybrid",))
     res = run_sweep(bench + acts, tmp_path, workers=2, progress=False)
     assert len(res.rows) == len(bench) + len(acts)
     assert sum(r["mean_power_W"] > 0 for r in res.rows) > 20

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from mgs_mj.motion.excitation import BenchExcitation, ImuExcitation, inertial_torque
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable, inertial_torque
 from mgs_mj.params import Params
 from mgs_mj.sim import coupling as pl
 from mgs_mj.sim.simulate import run
@@ -36,4 +36,4 @@ def test_imu_weight_feels_model_notes_inertial_load():
     acc = np.stack([3 * np.sin(7 * t), 9.81 + 2 * np.cos(5 * t), 0 * t], axis=1)
     gyro = np.stack([0 * t, 0 * t, 2 * np.sin(4 * t)], axis=1)
     p = Params.nominal().replace(T_c_Nm=0.0, b_m_Nms=0.0, deadband_deg=359.0)
-    _check_inertial_load(ImuExcitation(t, acc, gyro), p, 2.9)
+    _check_inertial_load(ImuTable(t, acc, gyro), p, 2.9)

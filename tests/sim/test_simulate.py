@@ -50,8 +50,8 @@ def test_mean_power_converges_under_a_4x_finer_step(freq, amp, load):
 
 def test_imu_path_reproduces_the_bench(bench_run_40s):
     """Replay the arm's own simulated housing IMU through the IMU path (wrist.xml)."""
-    imu = simulated_imu(bench_run_40s).to_excitation()
-    replay = run(imu, load_ohm=1200.0, duration_s=imu.duration_s)
+    imu = simulated_imu(bench_run_40s)
+    replay = run(imu, load_ohm=1200.0, duration_s=imu.span_s)
     assert replay.n_jumps == bench_run_40s.n_jumps
     p_bench = bench_run_40s.load_energy_J / bench_run_40s.duration_s
     assert abs(replay.load_energy_J / replay.duration_s / p_bench - 1) < 0.05

@@ -17,10 +17,10 @@ import psutil
 import pytest
 
 from mgs_mj import cli
-from mgs_mj.io.recording import ImuTable
 from mgs_mj.io.writer import write_imu_csv
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
 from mgs_mj.params import ParamsError
-from mgs_mj.studies.spec import Bench, Imu, RunSpec, grid, input_key
+from mgs_mj.studies.spec import RunSpec, grid, input_key
 from mgs_mj.studies.sweep import run_sweep
 from mgs_mj.studies.table import OUTPUTS, RESULTS_NAME, ResultsTable, read_results
 
@@ -43,37 +43,37 @@ def _same_rows(a: list[dict], b: list[dict]) -> bool:
 
 
 def _small_grid() -> list[RunSpec]:
-    return grid([Bench(1.25, 25.0), Bench(1.1, 25.0)], (550.0, 1200.0), ("hybrid",),
+    return grid([BenchExcitation(1.25, 25.0), BenchExcitation(1.1, 25.0)], (550.0, 1200.0), ("hybrid",),
                 {"deadband_deg": [5.0, 10.0]}, duration_s=3.0)
 
 
 def test_key_depends_on_every_input_only():
-    base = RunSpec(Bench(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0)
-    variants = [RunSpec(Bench(1.1, 18.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0),
-                RunSpec(Bench(1.25, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0),
-                RunSpec(Bench(1.1, 25.0), 550.0, "hybrid", (("deadband_deg", 5.0),), 40.0),
-                RunSpec(Bench(1.1, 25.0), 1200.0, "viscous", (("deadband_deg", 5.0),), 40.0),
-                RunSpec(Bench(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 2.0),), 40.0),
-                RunSpec(Bench(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 20.0),
-                RunSpec(Bench(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0, 2.5e-4),
-                RunSpec(Bench(1.1, 25.0), 1200.0, "hybrid", (), 40.0)]
+    base = RunSpec(BenchExcitation(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0)
+    variants = [RunSpec(BenchExcitation(1.1, 18.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0),
+                RunSpec(BenchExcitation(1.25, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0),
+                RunSpec(BenchExcitation(1.1, 25.0), 550.0, "hybrid", (("deadband_deg", 5.0),), 40.0),
+                RunSpec(BenchExcitation(1.1, 25.0), 1200.0, "viscous", (("deadband_deg", 5.0),), 40.0),
+                RunSpec(BenchExcitation(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 2.0),), 40.0),
+                RunSpec(BenchExcitation(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 20.0),
+                RunSpec(BenchExcitation(1.1, 25.0), 1200.0, "hybrid", (("deadband_deg", 5.0),), 40.0, 2.5e-4),
+                RunSpec(BenchExcitation(1.1, 25.0), 1200.0, "hybrid", (), 40.0)]
     keys = {s.key for s in variants}
     assert len(keys) == len(variants) and base.key not in keys
     # the key is of the set inputs, whatever other columns a table has
     assert input_key({**base.inputs(), "radius_scale": ""}) == base.key
     t = ImuTable(np.arange(5) * 0.1, np.ones((5, 3)), np.zeros((5, 3)))
     t2 = ImuTable(np.arange(5) * 0.1, np.ones((5, 3)) * 1.0000001, np.zeros((5, 3)))
-    assert RunSpec(Imu("a", t)).key != RunSpec(Imu("a", t2)).key
+    assert RunSpec(t.named("a")).key != RunSpec(t2.named("a")).key
 
 
 def test_grid_is_the_cartesian_product():
-    specs = grid([Bench(f, a) for f in (0.8, 1.1) for a in (12.5, 18.0, 25.0)], (550.0, 1200.0),
+    specs = grid([BenchExcitation(f, a) for f in (0.8, 1.1) for a in (12.5, 18.0, 25.0)], (550.0, 1200.0),
                  ("hybrid", "viscous"), {"deadband_deg": [2, 5], "radius_scale": [1.0, 1.1]}, 40.0)
     assert len(specs) == 6 * 2 * 2 * 2 * 2
     assert len({s.key for s in specs}) == len(specs)
     s = specs[-1]
     assert s.build_params().deadband_deg == 5.0
-    assert s.build_params().L_m == pytest.approx(1.1 * RunSpec(Bench(1, 1)).build_params().L_m)
+    assert s.build_params().L_m == pytest.approx(1.1 * RunSpec(BenchExcitation(1, 1)).build_params().L_m)
 
 
 def _fake_row(spec: RunSpec, power: float) -> dict:
@@ -143,10 +143,10 @@ def test_sweep_resumes_and_reuses(tmp_path, capsys):
 
 def test_bad_spec_fails_before_running(tmp_path):
     with pytest.raises(ParamsError, match="deadband_dg"):
-        run_sweep(grid([Bench(1.1, 25.0)], params={"deadband_deg": [5], "deadband_dg": [1]}, duration_s=1.0),
+        run_sweep(grid([BenchExcitation(1.1, 25.0)], params={"deadband_deg": [5], "deadband_dg": [1]}, duration_s=1.0),
                   tmp_path, progress=False)
     with pytest.raises(ValueError, match="needs a duration"):
-        run_sweep([RunSpec(Bench(1.1, 25.0))], tmp_path, progress=False)
+        run_sweep([RunSpec(BenchExcitation(1.1, 25.0))], tmp_path, progress=False)
     assert not (tmp_path / RESULTS_NAME).exists() or len((tmp_path / RESULTS_NAME).read_text().splitlines()) <= 1
 
 
@@ -190,9 +190,10 @@ def test_dask_cluster_equals_local(tmp_path):
 
 _SCRIPT = textwrap.dedent("""
     import sys
-    from mgs_mj.studies.spec import Bench, grid
+    from mgs_mj.studies.spec import grid
+    from mgs_mj.motion.excitation import BenchExcitation
     from mgs_mj.studies.sweep import run_sweep
-    specs = grid([Bench(f, a) for f in (1.1, 1.25) for a in (18.0, 25.0)], (550.0, 1200.0), ("hybrid",),
+    specs = grid([BenchExcitation(f, a) for f in (1.1, 1.25) for a in (18.0, 25.0)], (550.0, 1200.0), ("hybrid",),
                  {"deadband_deg": [5.0, 10.0]}, duration_s=4.0)
     run_sweep(specs, sys.argv[1], workers=2, progress=False)
 """)

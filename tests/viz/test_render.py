@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mgs_mj.io.runs import write_run
-from mgs_mj.motion.excitation import BenchExcitation, ImuExcitation
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
 from mgs_mj.physics import layout
 from mgs_mj.sim.model import load_model
 from mgs_mj.sim.simulate import run
@@ -186,7 +186,7 @@ def test_wrist_scene_turns_with_base_yaw(tmp_path):
     t = np.arange(0.0, 1.2, 0.01)
     gyro = np.column_stack([0 * t, 0 * t, 4.0 * np.cos(2 * np.pi * t)])
     acc = np.column_stack([0 * t, 9.81 + 0 * t, 0 * t])
-    trace = RunTrace.load(write_run(run(ImuExcitation(t, acc, gyro), duration_s=1.0), tmp_path / "imu"))
+    trace = RunTrace.load(write_run(run(ImuTable(t, acc, gyro), duration_s=1.0), tmp_path / "imu"))
     assert trace.scene == "wrist"
     yaw = trace.col("drive_rad")
     t1, t2 = float(trace.col("t_s")[np.argmin(yaw)]), float(trace.col("t_s")[np.argmax(yaw)])
