@@ -77,10 +77,11 @@ import numpy as np
 from numba import njit
 
 from mgs_mj.control.stepper_motor import X_MISSED, X_THD, ArmLoad, StepperMotor
-from mgs_mj.motion.excitation import BenchExcitation, rest_angle
+from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params
 from mgs_mj.physics import layout
 from mgs_mj.physics.generator import load_voltage as _load_voltage
+from mgs_mj.physics.weight import rest_angle
 from mgs_mj.sim import model as mdl
 from mgs_mj.sim.coupling import I_K, I_NTR, I_TREVERY
 from mgs_mj.sim.loop import Coupled, fill_bench_excitation

@@ -159,13 +159,6 @@ class ImuTable:
 Excitation = BenchExcitation | ImuTable
 
 
-def rest_angle(excitation: Excitation, rig: Params) -> float:
-    """The weight's start angle: at rest at the equilibrium of the initial specific
-    force, phi0 = atan2(-f_y, -f_x) (-90 deg on the bench) [rad]."""
-    fx, fy, _, _ = excitation.inertial(0.0, rig)
-    return math.atan2(-float(fy), -float(fx))
-
-
 def inertial_torque(excitation: Excitation, params: Params, t: np.ndarray | float,
                     phi: np.ndarray | float) -> np.ndarray:
     """Inertial torque on the weight of ``params`` about its axis, A of eq. (5) [N m]."""

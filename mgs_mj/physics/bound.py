@@ -21,7 +21,7 @@ implicitly (exact for the set-valued sgn: a step that would cross zero speed sto
 at zero), at ``dt = 2e-4`` s (about 0.07 % from the dt -> 0 limit on the bench); the
 test module checks convergence in dt and agreement with scipy's ``solve_ivp`` for
 the viscous case. The start state is the MGS's: at
-rest at :func:`mgs_mj.motion.excitation.rest_angle`. ``b_e`` is optimised over a log grid
+rest at :func:`mgs_mj.physics.weight.rest_angle`. ``b_e`` is optimised over a log grid
 (1e-8 .. 1e-2 N m s, 2 points per decade) and refined by a bounded scalar search in
 log10 b_e around the best grid point.
 
@@ -38,9 +38,8 @@ import numba
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from mgs_mj.motion.excitation import Excitation, rest_angle
 from mgs_mj.params import Params
-from mgs_mj.physics.weight import specific_force_torque
+from mgs_mj.physics.weight import Inertial, rest_angle, specific_force_torque
 
 BOUND_DT = 2e-4
 """Integration step of the bound [s]."""
@@ -88,7 +87,7 @@ def _integrate(fx: np.ndarray, fy: np.ndarray, wdz: np.ndarray, dt: float, mL: f
 class _Problem:
     """The excitation sampled once on the integration grid, for many b_e."""
 
-    def __init__(self, excitation: Excitation, params: Params, duration_s: float, dt: float):
+    def __init__(self, excitation: Inertial, params: Params, duration_s: float, dt: float):
         n = int(round(duration_s / dt))
         if n < 1:
             raise ValueError(f"duration_s={duration_s} is shorter than the bound's step {dt}")
@@ -108,7 +107,7 @@ class _Problem:
         return e / self.duration_s
 
 
-def damper_power(excitation: Excitation, params: Params, b_e_Nms: float, duration_s: float,
+def damper_power(excitation: Inertial, params: Params, b_e_Nms: float, duration_s: float,
                  dt: float = BOUND_DT) -> float:
     """Mean power [W] of the weight of ``params`` into an electrical damper ``b_e_Nms`` [N m s]."""
     if not (math.isfinite(b_e_Nms) and b_e_Nms >= 0):
@@ -116,7 +115,7 @@ def damper_power(excitation: Excitation, params: Params, b_e_Nms: float, duratio
     return _Problem(excitation, params, duration_s, dt).power(b_e_Nms)
 
 
-def harvester_bound(excitation: Excitation, params: Params, duration_s: float, dt: float = BOUND_DT) -> Bound:
+def harvester_bound(excitation: Inertial, params: Params, duration_s: float, dt: float = BOUND_DT) -> Bound:
     """The generalized rotational harvester bound of eqs. (3)-(4) over ``duration_s`` [s]."""
     prob = _Problem(excitation, params, duration_s, dt)
     grid = [prob.power(b) for b in B_E_GRID]

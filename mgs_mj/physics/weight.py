@@ -23,8 +23,27 @@ The scipy reference (:mod:`mgs_mj.sim.reference`) writes eq. (5) out again on pu
 it is the independent check of this split.
 """
 
+import math
+from typing import Any, Protocol
+
 import numpy as np
 from numba import njit
+
+
+class Inertial(Protocol):
+    """What drives the housing, as eq. (5) needs it (implemented in :mod:`mgs_mj.motion.excitation`)."""
+
+    def inertial(self, t: Any, rig: Any) -> tuple:
+        """(f_x [m/s^2], f_y [m/s^2], w_z [rad/s], wd_z [rad/s^2]) at time t [s] on the rig ``rig``."""
+        ...
+
+
+def rest_angle(excitation: Inertial, rig: Any) -> float:
+    """The weight's start angle: at rest at the equilibrium of the initial specific
+    force, phi0 = atan2(-f_y, -f_x) (-90 deg on the bench) [rad]; ``rig`` gives the
+    arm length and g (a :class:`~mgs_mj.params.Params`)."""
+    fx, fy, _, _ = excitation.inertial(0.0, rig)
+    return math.atan2(-float(fy), -float(fx))
 
 
 @njit(cache=True)

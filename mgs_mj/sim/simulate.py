@@ -18,10 +18,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mgs_mj.motion.excitation import BenchExcitation, Excitation, ImuTable, rest_angle
+from mgs_mj.motion.excitation import BenchExcitation, Excitation, ImuTable
 from mgs_mj.motion.stepper import Stepper
 from mgs_mj.params import Params, ParamsError
 from mgs_mj.physics import layout
+from mgs_mj.physics.weight import rest_angle
 from mgs_mj.sim import model as mdl
 from mgs_mj.sim.coupling import (
     T_FX,

@@ -2,8 +2,9 @@ import math
 
 import numpy as np
 
-from mgs_mj.motion.excitation import BenchExcitation, ImuTable, inertial_torque, rest_angle
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable, inertial_torque
 from mgs_mj.params import Params
+from mgs_mj.physics.weight import rest_angle
 
 RIG = Params.nominal()  # the 0.5-m arm, g = 9.81 m/s^2
 

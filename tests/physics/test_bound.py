@@ -9,9 +9,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mgs_mj.motion import human
-from mgs_mj.motion.excitation import BenchExcitation, inertial_torque, rest_angle
+from mgs_mj.motion.excitation import BenchExcitation, inertial_torque
 from mgs_mj.params import Params
 from mgs_mj.physics.bound import damper_power, harvester_bound
+from mgs_mj.physics.weight import rest_angle
 from mgs_mj.studies.spec import grid
 from mgs_mj.studies.sweep import run_sweep
 

@@ -10,9 +10,9 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mgs_mj.motion.excitation import rest_angle
 from mgs_mj.params import Params
 from mgs_mj.physics.layout import JUMP_QUIET_RAD_S, JUMP_QUIET_S
+from mgs_mj.physics.weight import rest_angle
 from mgs_mj.sim.reference.events import FAST, IDLE, SLOW, _decide_at_rest, _mode_events, _monitor_events
 from mgs_mj.sim.reference.model import (
     ENGAGED,
