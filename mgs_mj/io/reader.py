@@ -40,6 +40,7 @@ from mgs_mj.io.recording import (
     MAX_META_BYTES,
     MIN_STEP_S,
     MIN_VOLTAGE_RATE_HZ,
+    PRECISION_LINES,
     PRINT_DIGITS_ASSUMED,
     RATE_REL_TOL,
     VOLTAGE_HEADER,
@@ -295,8 +296,38 @@ def _rounding_6_digits(t: np.ndarray) -> np.ndarray:
     return 0.5 * 10.0 ** (exponent - (PRINT_DIGITS_ASSUMED - 1))
 
 
-def _check_time(path: Path, t: np.ndarray, column: str = "t_s") -> float:
-    """Check strictly increasing, uniform, sane times; return the mean step [s]."""
+def _printed_decimals(path: Path, lines: int = PRECISION_LINES) -> int | None:
+    """Decimals of the time column when the file prints it fixed-point with one count
+    of decimals (``%.6f``, as DAQ exports do) in its first ``lines`` rows, else None."""
+    seen = set()
+    with _open_text(path) as f:
+        f.readline(_HEADER_LIMIT)
+        for _, line in zip(range(lines), f, strict=False):
+            field = line.split(",", 1)[0].strip().lower()
+            if not field:
+                continue
+            if "e" in field or "." not in field:
+                return None
+            seen.add(len(field.partition(".")[2]))
+            if len(seen) > 1:
+                return None
+    return seen.pop() if seen else None
+
+
+def _resolution_text(res: float) -> str:
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
+        if res >= scale * 0.999:
+            return f"{res / scale:g} {unit}"
+    return f"{res:g} s"
+
+
+def _check_time(path: Path, t: np.ndarray, column: str = "t_s") -> tuple[np.ndarray, float, str]:
+    """Check strictly increasing, uniform, sane times.
+
+    Returns (the times to use, the mean step [s], a note). Times printed fixed-point
+    with d decimals may jitter by their rounding (10^-d s): when only that explains the
+    jitter, they are read as the uniform grid t_0 + k step and the note says so.
+    """
     big = np.flatnonzero(np.abs(t) > MAX_ABS_T)
     if big.size:
         i = int(big[0])
@@ -314,7 +345,10 @@ def _check_time(path: Path, t: np.ndarray, column: str = "t_s") -> float:
     if step < MIN_STEP_S:
         raise RecordingError(path, f"column {column}",
                              f"absurd sample step {step:.3g} s (more than {1 / MIN_STEP_S:.0e} samples/s)")
-    q = _rounding_6_digits(t)
+    q6 = _rounding_6_digits(t)
+    decimals = _printed_decimals(path)
+    res = 10.0 ** -decimals if decimals is not None else 0.0
+    q = np.maximum(q6, 0.5 * res)
     tol = np.minimum(np.maximum(JITTER_REL_TOL * step, 1.01 * (q[:-1] + q[1:])), 0.5 * step)
     dev = np.abs(dt - step)
     if (dev > tol).any():
@@ -322,10 +356,16 @@ def _check_time(path: Path, t: np.ndarray, column: str = "t_s") -> float:
             ratio = dev / tol
         # the first step among the worst: a gap or a displaced sample, not their effect on the mean
         i = int(np.argmax(ratio >= 0.5 * ratio.max())) + 1
+        printed = f"; times printed to {_resolution_text(res)}" if res else ""
         raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
                              f"non-uniform sampling: step {dt[i - 1]:.9g} s here, mean step {step:.9g} s "
-                             f"(mgs-recording/1 needs uniform sampling)")
-    return step
+                             f"(mgs-recording/1 needs uniform sampling{printed})")
+    tol6 = np.minimum(np.maximum(JITTER_REL_TOL * step, 1.01 * (q6[:-1] + q6[1:])), 0.5 * step)
+    if (dev > tol6).any():
+        note = (f"{path.name}: timestamps rounded to {_resolution_text(res)}; read as a uniform "
+                f"{1 / step:.6g} Hz grid from t = {float(t[0]):.6g} s")
+        return t[0] + np.arange(t.size) * step, step, note
+    return t, step, ""
 
 
 def _check_abs(path: Path, data: np.ndarray, header: Sequence[str], cols: Sequence[int],
@@ -346,12 +386,12 @@ def _check_cover(path: Path, span: float, step: float, duration_s: float, n: int
                              f"({n} samples at {1 / step:.6g} Hz)")
 
 
-def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float]:
-    """The checked ImuTable of imu.csv data, and its sample step [s]."""
+def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float, str]:
+    """The checked ImuTable of imu.csv data, its sample step [s] and a note on its times."""
     t = np.ascontiguousarray(data[:, 0])
     acc = np.ascontiguousarray(data[:, 1:4])
     gyro = np.ascontiguousarray(data[:, 4:7])
-    step = _check_time(path, t)
+    t, step, note = _check_time(path, t)
     _check_abs(path, data, IMU_HEADER, (1, 2, 3), MAX_ABS_ACC, "m/s^2")  # (data in g is never absurd)
     med = float(np.median(np.sqrt(np.einsum("ij,ij->i", acc, acc))))
     if G_SUSPECT_MEDIAN[0] <= med <= G_SUSPECT_MEDIAN[1] and float(np.max(np.abs(acc))) <= G_SUSPECT_MAX:
@@ -365,7 +405,7 @@ def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float]:
                              f"gyroscope looks like deg/s (99th percentile |w| = {p99:.3g} > "
                              f"{DEG_SUSPECT_P99:g} rad/s); mgs-recording/1 needs rad/s: multiply by pi/180")
     _check_abs(path, data, IMU_HEADER, (4, 5, 6), MAX_ABS_GYRO, "rad/s")
-    return ImuTable(t, acc, gyro), step
+    return ImuTable(t, acc, gyro), step, note
 
 
 def read_imu_csv(path: str | os.PathLike[str]) -> ImuTable:
@@ -378,11 +418,11 @@ def read_imu_csv(path: str | os.PathLike[str]) -> ImuTable:
     return _imu_from_table(p, _read_table(p, IMU_HEADER))[0]
 
 
-def _read_voltage(path: Path, duration_s: float) -> tuple[np.ndarray, np.ndarray]:
+def _read_voltage(path: Path, duration_s: float) -> tuple[np.ndarray, np.ndarray, str]:
     data = _read_table(path, VOLTAGE_HEADER)
     t = np.ascontiguousarray(data[:, 0])
     v = np.ascontiguousarray(data[:, 1])
-    step = _check_time(path, t)
+    t, step, note = _check_time(path, t)
     rate = 1.0 / step
     if rate < MIN_VOLTAGE_RATE_HZ * (1 - RATE_REL_TOL):
         raise RecordingError(path, "column t_s",
@@ -390,13 +430,12 @@ def _read_voltage(path: Path, duration_s: float) -> tuple[np.ndarray, np.ndarray
                              f">= {MIN_VOLTAGE_RATE_HZ / 1e3:g} kHz")
     _check_abs(path, data, VOLTAGE_HEADER, (1,), MAX_ABS_V, "V")
     _check_cover(path, float(t[-1] - t[0]), step, duration_s, t.size)
-    return t, v
+    return t, v, note
 
 
 def _read_arm(path: Path) -> tuple[np.ndarray, np.ndarray]:
     data = _read_table(path, ARM_HEADER)
-    t = np.ascontiguousarray(data[:, 0])
-    _check_time(path, t)
+    t, _, _ = _check_time(path, np.ascontiguousarray(data[:, 0]))
     over = np.flatnonzero(np.abs(data[:, 1]) > MAX_ABS_ARM)
     if over.size:
         i = int(over[0])
@@ -427,7 +466,8 @@ def read_recording(path: str | os.PathLike[str]) -> Recording:
     meta_path = d / "meta.json"
     meta = _load_meta_json(meta_path)
     info = _parse_meta(meta_path, meta)
-    t, v = _read_voltage(d / "voltage.csv", info.duration_s)
+    t, v, note = _read_voltage(d / "voltage.csv", info.duration_s)
+    notes = [note] if note else []
     imu = None
     arm = None
     if info.excitation == "imu":
@@ -436,10 +476,11 @@ def read_recording(path: str | os.PathLike[str]) -> Recording:
         if not imu_path.exists():
             raise RecordingError(imu_path, "",
                                  f"file is missing (meta.json key 'imu.file' names {info.imu_file!r})")
-        imu, imu_step = _imu_from_table(imu_path, _read_table(imu_path, IMU_HEADER))
+        imu, imu_step, imu_note = _imu_from_table(imu_path, _read_table(imu_path, IMU_HEADER))
+        notes += [imu_note] if imu_note else []
         _check_cover(imu_path, imu.span_s, imu_step, info.duration_s, imu.t_s.size)
     elif (d / "arm.csv").exists():
         arm = _read_arm(d / "arm.csv")
     return Recording(excitation=info.excitation, load_ohm=info.load_ohm, duration_s=info.duration_s,
                      t_s=t, v_load_V=v, benchtop=info.benchtop, imu=imu, arm=arm, label=info.label,
-                     meta=meta, path=d)
+                     meta=meta, path=d, notes=tuple(notes))

@@ -74,6 +74,7 @@ MIN_STEP_S = 1e-9                # a sample step below this (> 1 GHz) is absurd
 G_SUSPECT_MEDIAN = (0.5, 1.5)    # median |a| range that means "accelerometer in g"
 G_SUSPECT_MAX = 30.0             # ... provided no component exceeds this
 DEG_SUSPECT_P99 = 60.0           # 99th percentile |w| [rad/s] above which deg/s is suspected
+PRECISION_LINES = 5000            # rows read to tell the printed precision of the time column
 MAX_CSV_BYTES = 4 * 1024**3      # refuse larger CSV files
 MAX_META_BYTES = 1024**2         # refuse larger meta.json
 _HEADER_LIMIT = 4096             # characters read for a CSV header line
@@ -185,6 +186,7 @@ class Recording:
     label: str = ""
     meta: dict = field(default_factory=dict)
     path: Path | None = None
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.excitation not in EXCITATIONS:
@@ -233,8 +235,9 @@ class Recording:
 
     @property
     def mean_power_W(self) -> float:
-        """Mean electrical power over the samples [W]."""
-        return float(np.mean(self.power_W))
+        """Mean electrical power over the samples from t = 0 on [W] (a pre-trigger, t < 0,
+        is before actuation and does not count)."""
+        return float(np.mean(self.power_W[self.t_s >= 0.0]))
 
     @property
     def sample_rate_hz(self) -> float:
