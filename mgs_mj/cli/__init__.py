@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -41,7 +43,10 @@ def _add_model_args(p: argparse.ArgumentParser) -> None:
                    help="weight bearing losses of eq. (5): hybrid viscous+Coulomb (default) or viscous-only")
     p.add_argument("--params", type=Path, help="JSON file overriding any subset of the parameters")
     p.add_argument("--timestep", type=_positive("--timestep"), default=5e-4, help="rigid-body step [s] (5e-4)")
-    p.add_argument("--out", type=Path, help="output run directory")
+    p.add_argument("--out", type=Path, help="output run directory (default runs/<what>-<load>ohm-<damping>, "
+                                            "e.g. runs/bench-1.1Hz-25deg-1200ohm-hybrid)")
+    p.add_argument("--force", action="store_true",
+                   help="replace OUT even if it holds files the testbench did not write")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--report", action="store_true", help="write report.html into the run directory")
     p.add_argument("--video", type=Path, metavar="FILE", help="also render the run to FILE (.mp4 or .gif)")
@@ -75,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_args(i)
 
     s = sub.add_parser("bench-speed", help="speed benchmark: realtime factor and speed-up over the reference")
-    s.add_argument("--duration", type=_positive("--duration"), default=40.0)
+    s.add_argument("--duration", type=_positive("--duration"), default=40.0, help="simulated time [s] (40)")
     s.add_argument("--skip-reference", action="store_true", help="do not time the scipy reference")
     for name, cmd in (("bench", _cmd_bench), ("imu", _cmd_imu), ("bench-speed", _cmd_bench_speed)):
         sub.choices[name].set_defaults(func=cmd)
@@ -91,6 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mgs_mj.io.recording import RecordingError
     from mgs_mj.params import ParamsError
 
+    signal.signal(signal.SIGTERM, _terminated)  # clean up (scratch, temporaries) as on Ctrl-C
     try:
         return args.func(args)
     except (ParamsError, RecordingError, FileNotFoundError, ValueError) as exc:
@@ -99,6 +105,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("mgs-mj: interrupted", file=sys.stderr)
         return 130
+
+
+def _terminated(signum: int, frame: object) -> None:
+    """SIGTERM (``kill``, ``timeout``) unwinds like Ctrl-C, so every ``finally`` runs."""
+    raise KeyboardInterrupt
 
 
 def _params(args: argparse.Namespace):
@@ -128,7 +139,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                                       f"{params.damping}")
     return _run_and_write(lambda **kw: run(exc, params, args.load, args.duration, timestep=args.timestep,
                                            stepper=stepper, progress=_progress(args, "bench"), **kw),
-                          out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg", long=args.duration > LONG_RUN_S)
+                          out, args, f"bench {args.freq:g} Hz, {args.amp:g} deg", args.duration)
 
 
 def _cmd_imu(args: argparse.Namespace) -> int:
@@ -142,40 +153,45 @@ def _cmd_imu(args: argparse.Namespace) -> int:
         if rec.imu is None:
             raise ValueError(f"{src}: recording excitation is {rec.excitation!r}, not 'imu'")
         table = rec.imu
+        for note in rec.notes:
+            print(f"mgs-mj: note: {note}", file=sys.stderr)
     else:
         table = read_imu_csv(src)
     exc = table
     duration = args.duration or exc.span_s
     out = args.out or Path("runs") / f"imu-{src.stem or src.name}-{args.load:g}ohm-{params.damping}"
     return _run_and_write(lambda **kw: run(exc, params, args.load, duration, timestep=args.timestep,
-                                           progress=_progress(args, "imu"), **kw), out, args, f"imu {src}",
-                          long=duration > LONG_RUN_S)
+                                           progress=_progress(args, "imu"), **kw), out, args, f"imu {src}", duration)
 
 
 LONG_RUN_S = 600.0
 """Runs longer than this [s] stream voltage and trace to disk (flat memory) and trace at 100 Hz."""
 
 
-def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str, long: bool = False) -> int:
+def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str, duration_s: float) -> int:
     """Run; write the run directory (the partial one, marked failed, if a guard trips)."""
+    long = duration_s > LONG_RUN_S
     import shutil
-    import tempfile
 
+    from mgs_mj.io.atomic import scratch_dir
     from mgs_mj.io.runs import write_run
+    from mgs_mj.io.writer import check_disk, check_replaceable, projected_run_bytes
     from mgs_mj.sim.simulate import DiskSink, SimulationError
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.sink-")) if long else None
+    if os.path.lexists(out):  # refuse before simulating, not after
+        check_replaceable(out, args.force)
+    check_disk(out, projected_run_bytes(duration_s, long))
+    scratch = scratch_dir(out) if long else None
     try:
         kw = {"sink": DiskSink(scratch), "trace_rate_hz": 100.0} if long else {}
         try:
             result = simulate(**kw)
         except SimulationError as exc:
-            write_run(exc.partial, out, {"status": "failed", "error": str(exc)})
+            write_run(exc.partial, out, {"status": "failed", "error": str(exc)}, force=args.force)
             print(f"mgs-mj: error: {exc}", file=sys.stderr)
             print(f"mgs-mj: the run up to t={exc.partial.duration_s:g} s is in {out}/", file=sys.stderr)
             return 1
-        write_run(result, out, {"status": "complete"})
+        write_run(result, out, {"status": "complete"}, force=args.force)
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)

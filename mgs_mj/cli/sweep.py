@@ -37,8 +37,8 @@ def _param(text: str) -> tuple[str, list[float]]:
 def add_cli(subparsers: Any) -> None:
     """Add ``mgs-mj sweep``."""
     p = subparsers.add_parser("sweep", help="grid of runs into a resumable results table (local or Dask)")
-    p.add_argument("--freq", type=_floats("--freq"), help="bench drive frequencies [Hz], comma-separated")
-    p.add_argument("--amp", type=_floats("--amp"), help="bench drive amplitudes [deg], comma-separated")
+    p.add_argument("--freq", type=_floats("--freq"), help="bench drive frequencies [Hz], comma-separated (1.1)")
+    p.add_argument("--amp", type=_floats("--amp"), help="bench drive amplitudes [deg], comma-separated (25)")
     p.add_argument("--imu", nargs="+", type=Path, help="imu.csv files or mgs-recording/1 dirs (instead of bench)")
     p.add_argument("--load", type=_floats("--load"), default=[1200.0], help="load resistances [ohm] (1200)")
     p.add_argument("--damping", default="hybrid", help="comma-separated damping sets: hybrid, viscous (hybrid)")

@@ -77,6 +77,9 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     accepted, rejected = load_recordings(recordings)
     for r in rejected:
         say(f"rejected {r.name}: {r.reason}")
+    for name, rec in accepted:
+        for note in rec.notes:
+            say(f"{name}: {note}")
     measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
     chosen = CATALOGUE if effects is None else [by_id(e) for e in effects]
     cands = [e.for_baseline(base) for e in chosen]

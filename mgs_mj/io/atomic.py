@@ -69,6 +69,18 @@ def _sweep_stale(target: Path) -> None:
             _remove(target.parent / name)
 
 
+def scratch_dir(target: str | os.PathLike[str]) -> Path:
+    """A new hidden scratch directory beside ``target`` for data on its way into it (a
+    long run's streamed voltage and trace); the scratch and temporaries of ``target``
+    that killed processes on this host left behind are swept first."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    _sweep_stale(target)
+    path = _tmp_name(target)
+    path.mkdir()
+    return path
+
+
 def _fsync_path(path: Path, directory: bool = False) -> None:
     try:
         fd = os.open(path, os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if directory else 0))

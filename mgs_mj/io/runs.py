@@ -37,8 +37,12 @@ def to_recording(result: Result, label: str = "") -> Recording:
     return Recording(excitation="imu", imu=ImuTable(exc.t_s - exc.t_s[0], exc.acc, exc.gyro), **common)
 
 
-def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any] | None = None) -> Path:
+def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any] | None = None,
+              force: bool = False) -> Path:
     """Write the run atomically: either the whole directory appears or none of it.
+
+    An existing run directory is replaced; one holding files the testbench did not
+    write is refused unless ``force`` (see :func:`mgs_mj.io.writer.write_recording`).
 
     A result whose voltage is memory-mapped (a :class:`~mgs_mj.sim.simulate.DiskSink`
     run) is streamed to voltage.csv block by block, so long runs stay in flat memory.
@@ -58,8 +62,8 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
         head = dataclasses.replace(result, v_load=np.asarray(result.v_load[:2]),
                                    duration_s=1.0 / result.voltage_rate_hz)
         return write_recording_streamed(out_dir, to_recording(head), result.v_load, result.voltage_rate_hz,
-                                        result.duration_s, extra)
-    return write_recording(out_dir, to_recording(result), extra=extra)
+                                        result.duration_s, extra, force=force)
+    return write_recording(out_dir, to_recording(result), extra=extra, force=force)
 
 
 def load_run(path: str | Path) -> tuple[Recording, dict[str, Any] | None]:

@@ -102,8 +102,64 @@ def _meta_for(rec: Recording) -> dict[str, Any]:
     return meta
 
 
+WRITTEN_FILES = frozenset({"meta.json", "voltage.csv", "imu.csv", "arm.csv", "summary.json", "trace.npz",
+                           "report.html", "video.mp4"})
+"""What the testbench itself puts in a recording or run directory (a rerun may replace these)."""
+
+
+CSV_BYTES_PER_SAMPLE = 26       # a voltage.csv row as this writer prints it (1 h at 20 kHz: 1.8 GB)
+SINK_BYTES_PER_SAMPLE = 8       # float64 in a long run's scratch sink
+DISK_MARGIN = 1.1               # ask for this much more than the projection
+
+
+def projected_run_bytes(duration_s: float, streamed: bool, voltage_rate_hz: float = 20_000.0) -> int:
+    """Bytes a run of ``duration_s`` [s] writes: its voltage.csv, plus the scratch sink a
+    streamed (long) run holds until the CSV is written (the trace adds < 2 %)."""
+    per_sample = CSV_BYTES_PER_SAMPLE + (SINK_BYTES_PER_SAMPLE if streamed else 0)
+    return int(duration_s * voltage_rate_hz * per_sample * 1.02)
+
+
+def _size_text(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} PB"
+
+
+def check_disk(target: str | os.PathLike[str], needed_bytes: int) -> None:
+    """Refuse (ValueError naming both sizes and what to do) when ``needed_bytes`` would not fit
+    on the file system ``target`` is to be written to."""
+    parent = Path(target).parent
+    parent.mkdir(parents=True, exist_ok=True)
+    free = shutil.disk_usage(parent).free
+    if needed_bytes * DISK_MARGIN > free:
+        rate = CSV_BYTES_PER_SAMPLE * 20_000
+        raise ValueError(f"{target}: this run would write about {_size_text(needed_bytes)} (a 20-kHz voltage.csv "
+                         f"is {_size_text(rate)} per simulated second) but {_size_text(free)} is free there; "
+                         f"shorten --duration or choose --out on a larger disk")
+
+
+def check_replaceable(target: Path, force: bool) -> None:
+    """Refuse to replace ``target`` unless it is a recording (or empty) holding only what the
+    testbench writes; with ``force``, a recording holding other files is replaced too."""
+    if not target.is_dir() or (any(target.iterdir()) and not (target / "meta.json").is_file()):
+        raise RecordingError(target, "", "exists and is not a recording directory; refusing to replace it")
+    theirs = sorted(p.name for p in target.iterdir() if p.name not in WRITTEN_FILES and not p.name.startswith("."))
+    try:
+        imu_file = json.loads((target / "meta.json").read_text()).get("imu", {}).get("file")
+    except (OSError, ValueError, AttributeError):
+        imu_file = None
+    theirs = [name for name in theirs if name != imu_file]
+    if theirs and not force:
+        shown = ", ".join(theirs[:5]) + (f" and {len(theirs) - 5} more" if len(theirs) > 5 else "")
+        raise RecordingError(target, "", f"holds files the testbench did not write ({shown}); refusing to "
+                                         f"delete them: move them, choose another output directory, or force it "
+                                         f"(--force)")
+
+
 def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: bool = True,
-                    extra: Callable[[Path], None] | None = None) -> Path:
+                    extra: Callable[[Path], None] | None = None, force: bool = False) -> Path:
     """Write `rec` as an mgs-recording/1 directory at `path`, atomically (see :func:`atomic_dir`).
 
     Writes meta.json (format, excitation, load_ohm, duration_s, the benchtop / imu block, label and
@@ -113,11 +169,13 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
 
     Args:
         path: target directory. An existing one is replaced only if it is a recording (holds
-            meta.json) or empty; anything else is refused.
+            meta.json) or empty, and holds nothing but what the testbench writes
+            (:data:`WRITTEN_FILES`); anything else is refused unless ``force``.
         rec: the recording.
         overwrite: if False, refuse (FileExistsError) when `path` exists.
         extra: called with the temporary directory to add files (a summary) that are
             committed together with the recording.
+        force: replace an existing recording even if it holds files the testbench did not write.
 
     Returns:
         The target path.
@@ -131,9 +189,7 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
         raise TypeError(f"write_recording needs a Recording, got {type(rec).__name__}")
     target = Path(path)
     if overwrite and os.path.lexists(target):
-        if not target.is_dir() or (any(target.iterdir()) and not (target / "meta.json").is_file()):
-            raise RecordingError(target, "", "exists and is not a recording directory; "
-                                             "refusing to replace it")
+        check_replaceable(target, force)
     try:
         meta_text = json.dumps(_meta_for(rec), indent=2, allow_nan=False, default=_json_default) + "\n"
     except (TypeError, ValueError) as e:
@@ -160,7 +216,8 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
 
 
 def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_load: np.ndarray, rate_hz: float,
-                             duration_s: float, extra: Callable[[Path], None] | None = None) -> Path:
+                             duration_s: float, extra: Callable[[Path], None] | None = None,
+                             force: bool = False) -> Path:
     """Write a recording too long to hold in memory, atomically.
 
     ``head`` carries everything but the long voltage (meta, IMU table, arm trace) and a
@@ -170,9 +227,12 @@ def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_lo
     or a ``numpy.memmap``, sampled uniformly at ``rate_hz`` from t = 0) is then
     streamed to voltage.csv block by block, its time column computed per block, so
     memory stays flat however long the run. ``extra(tmp_dir)`` may add files (a
-    summary) before the directory is committed.
+    summary) before the directory is committed. An existing ``path`` is replaced on the
+    terms of :func:`write_recording` (``force`` as there).
     """
     target = Path(path)
+    if os.path.lexists(target):
+        check_replaceable(target, force)
     n = int(v_load.shape[0])
     step = 1.0 / float(rate_hz)
     if n < 2 or not math.isfinite(step) or step <= 0 or (n - 1) * step < duration_s * (1 - 1e-9) - step:

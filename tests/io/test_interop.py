@@ -45,7 +45,7 @@ def test_times_printed_with_enough_digits_need_no_note(tmp_path):
     d, t, _ = _write(tmp_path, 48_000.0, fmt="%.10f")
     rec = read_recording(d)
     assert rec.notes == ()
-    np.testing.assert_array_equal(rec.t_s, np.array([float("%.10f" % x) for x in t]))
+    np.testing.assert_array_equal(rec.t_s, np.array([float(f"{x:.10f}") for x in t]))
 
 
 def test_a_gap_is_still_refused_at_microsecond_printing(tmp_path):
