@@ -165,7 +165,8 @@ def _cmd_imu(args: argparse.Namespace) -> int:
 
 
 LONG_RUN_S = 600.0
-"""Runs longer than this [s] stream voltage and trace to disk (flat memory) and trace at 100 Hz."""
+"""Runs longer than this [s] stream voltage and trace to disk (flat memory), trace at 100 Hz and write
+the voltage as the binary voltage.npy (docs/recording-format.md, "Binary voltage")."""
 
 
 def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what: str, duration_s: float) -> int:
@@ -187,11 +188,12 @@ def _run_and_write(simulate: Callable, out: Path, args: argparse.Namespace, what
         try:
             result = simulate(**kw)
         except SimulationError as exc:
-            write_run(exc.partial, out, {"status": "failed", "error": str(exc)}, force=args.force)
+            write_run(exc.partial, out, {"status": "failed", "error": str(exc)}, force=args.force,
+                      voltage="npy" if long else "csv")
             print(f"mgs-mj: error: {exc}", file=sys.stderr)
             print(f"mgs-mj: the run up to t={exc.partial.duration_s:g} s is in {out}/", file=sys.stderr)
             return 1
-        write_run(result, out, {"status": "complete"}, force=args.force)
+        write_run(result, out, {"status": "complete"}, force=args.force, voltage="npy" if long else "csv")
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)

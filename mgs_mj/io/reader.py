@@ -40,15 +40,18 @@ from mgs_mj.io.recording import (
     MAX_META_BYTES,
     MIN_STEP_S,
     MIN_VOLTAGE_RATE_HZ,
+    NPY_DTYPES,
     PRECISION_LINES,
     PRINT_DIGITS_ASSUMED,
     RATE_REL_TOL,
     VOLTAGE_HEADER,
+    VOLTAGE_NPY,
     BenchtopSpec,
     Recording,
     RecordingError,
     _one_line,
     _show,
+    memmap_blocks,
 )
 from mgs_mj.motion.excitation import ImuTable
 
@@ -63,6 +66,7 @@ class _MetaInfo:
     benchtop: BenchtopSpec | None
     imu_file: str | None
     label: str
+    voltage_npy: tuple[str, float, float] | None = None  # (file, t0 [s], rate [Hz]) of the npy/1 extension
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -110,8 +114,9 @@ def _load_meta_json(path: Path) -> dict[str, Any]:
 
 
 def _number(path: Path, block: dict[str, Any], key: str, prefix: str = "", default: float | None = None,
-            below: float | None = None, sane: tuple[float, float] | None = None) -> float:
-    """block[key] as a finite float > 0 (and < `below`, and within `sane`), or `default` if absent."""
+            below: float | None = None, sane: tuple[float, float] | None = None, positive: bool = True) -> float:
+    """block[key] as a finite float > 0 (any sign unless `positive`; and < `below`, and within
+    `sane`), or `default` if absent."""
     name = f"key '{prefix}{key}'"
     if key not in block:
         if default is not None:
@@ -126,8 +131,10 @@ def _number(path: Path, block: dict[str, Any], key: str, prefix: str = "", defau
         x = math.inf
     if not math.isfinite(x):
         raise RecordingError(path, name, f"must be a finite number, got {_show(value)}")
-    if x <= 0:
+    if positive and x <= 0:
         raise RecordingError(path, name, f"must be > 0, got {x!r}")
+    if not positive and abs(x) > MAX_ABS_T:
+        raise RecordingError(path, name, f"absurd value {x!r} (|t| > {MAX_ABS_T:g} s)")
     if below is not None and x >= below:
         raise RecordingError(path, name, f"must be < {below:g}, got {x!r}")
     if sane is not None and not sane[0] <= x <= sane[1]:
@@ -184,7 +191,24 @@ def _parse_meta(path: Path, meta: dict[str, Any]) -> _MetaInfo:
         if "file" not in block:
             raise RecordingError(path, "key 'imu.file'", "missing (required, normally \"imu.csv\")")
         imu_file = _plain_file_name(path, block["file"], "imu.file")
-    return _MetaInfo(excitation, load_ohm, duration_s, benchtop, imu_file, label)
+    return _MetaInfo(excitation, load_ohm, duration_s, benchtop, imu_file, label, _voltage_block(path, meta))
+
+
+def _voltage_block(path: Path, meta: dict[str, Any]) -> tuple[str, float, float] | None:
+    """The ``voltage`` block of the binary extension (docs/recording-format.md), or None."""
+    if "voltage" not in meta:
+        return None
+    block = meta["voltage"]
+    if not isinstance(block, dict):
+        raise RecordingError(path, "key 'voltage'", f"must be a JSON object, got {_show(block)}")
+    if block.get("format") != VOLTAGE_NPY:
+        raise RecordingError(path, "key 'voltage.format'",
+                             f"is {_show(block.get('format'))}; this reader handles {VOLTAGE_NPY!r}")
+    if "file" not in block:
+        raise RecordingError(path, "key 'voltage.file'", "missing (required, normally \"voltage.npy\")")
+    return (_plain_file_name(path, block["file"], "voltage.file"),
+            _number(path, block, "t0_s", "voltage.", default=0.0, positive=False),
+            _number(path, block, "rate_hz", "voltage."))
 
 
 # ------------------------------------------------------------------------------------ CSV files
@@ -433,6 +457,35 @@ def _read_voltage(path: Path, duration_s: float) -> tuple[np.ndarray, np.ndarray
     return t, v, note
 
 
+def _read_voltage_npy(path: Path, t0_s: float, rate_hz: float, duration_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The binary voltage (a memory map, checked block by block) and its time base [s]."""
+    if not path.is_file():
+        raise RecordingError(path, "", "file is missing (meta.json key 'voltage.file' names it)")
+    try:
+        v = np.load(path, mmap_mode="r", allow_pickle=False)
+    except (ValueError, OSError, EOFError) as e:
+        raise RecordingError(path, "", f"not a NumPy .npy file: {_one_line(str(e))}") from None
+    if v.dtype.str not in NPY_DTYPES or v.ndim != 1 or v.shape[0] < 2:
+        raise RecordingError(path, "", f"must hold a 1-D float32 or float64 array of >= 2 samples, "
+                                       f"found {v.dtype.str} of shape {v.shape}")
+    if rate_hz < MIN_VOLTAGE_RATE_HZ * (1 - RATE_REL_TOL):
+        raise RecordingError(path.with_name("meta.json"), "key 'voltage.rate_hz'",
+                             f"{rate_hz:.6g} Hz; mgs-recording/1 needs >= {MIN_VOLTAGE_RATE_HZ / 1e3:g} kHz")
+    for start, block in memmap_blocks(v):
+        bad = np.flatnonzero(~(np.abs(block) <= MAX_ABS_V))
+        if bad.size:
+            i = start + int(bad[0])
+            raise RecordingError(path, f"sample {i}", f"not a finite voltage within {MAX_ABS_V:g} V "
+                                                      f"({float(block[bad[0]])!r})")
+    n, step = int(v.shape[0]), 1.0 / rate_hz
+    _check_cover(path, (n - 1) * step, step, duration_s, n)
+    t = np.arange(n, dtype=np.float64)
+    t /= rate_hz
+    if t0_s:
+        t += t0_s
+    return t, v
+
+
 def _read_arm(path: Path) -> tuple[np.ndarray, np.ndarray]:
     data = _read_table(path, ARM_HEADER)
     t, _, _ = _check_time(path, np.ascontiguousarray(data[:, 0]))
@@ -466,7 +519,12 @@ def read_recording(path: str | os.PathLike[str]) -> Recording:
     meta_path = d / "meta.json"
     meta = _load_meta_json(meta_path)
     info = _parse_meta(meta_path, meta)
-    t, v, note = _read_voltage(d / "voltage.csv", info.duration_s)
+    if info.voltage_npy is not None:
+        name, t0_s, rate_hz = info.voltage_npy
+        t, v = _read_voltage_npy(d / name, t0_s, rate_hz, info.duration_s)
+        note = ""
+    else:
+        t, v, note = _read_voltage(d / "voltage.csv", info.duration_s)
     notes = [note] if note else []
     imu = None
     arm = None

@@ -79,6 +79,9 @@ MAX_CSV_BYTES = 4 * 1024**3      # refuse larger CSV files
 MAX_META_BYTES = 1024**2         # refuse larger meta.json
 _HEADER_LIMIT = 4096             # characters read for a CSV header line
 _WRITE_BLOCK = 100_000           # rows formatted at a time by the writer
+BLOCK = 1_000_000                # samples of a memory-mapped voltage handled at a time
+VOLTAGE_NPY = "npy/1"            # the binary voltage extension (meta.json "voltage" block), version 1
+NPY_DTYPES = ("<f4", "<f8")      # float32 or float64, little-endian
 
 
 # --------------------------------------------------------------------------------------- errors
@@ -198,7 +201,7 @@ class Recording:
                 raise ValueError(f"Recording.{name} must be finite and > 0, got {value!r}")
             object.__setattr__(self, name, value)
         t = float_array(self.t_s, "Recording.t_s", 1)
-        v = float_array(self.v_load_V, "Recording.v_load_V", 1)
+        v = float_array(self.v_load_V, "Recording.v_load_V", 1, keep_float32=True)
         if t.size < 2 or v.shape != t.shape:
             raise ValueError(f"Recording.t_s and v_load_V must be 1-D of equal length >= 2, "
                              f"got {t.shape} and {v.shape}")
@@ -236,8 +239,15 @@ class Recording:
     @property
     def mean_power_W(self) -> float:
         """Mean electrical power over the samples from t = 0 on [W] (a pre-trigger, t < 0,
-        is before actuation and does not count)."""
-        return float(np.mean(self.power_W[self.t_s >= 0.0]))
+        is before actuation and does not count). A memory-mapped voltage is read in blocks."""
+        if not isinstance(self.v_load_V, np.memmap):
+            return float(np.mean(self.power_W[self.t_s >= 0.0]))
+        i0 = int(np.searchsorted(self.t_s, 0.0))
+        total = 0.0
+        for start, v in memmap_blocks(self.v_load_V, BLOCK):
+            kept = v[max(i0 - start, 0):]
+            total += float(np.dot(kept, kept))
+        return total / self.load_ohm / (self.v_load_V.shape[0] - i0)
 
     @property
     def sample_rate_hz(self) -> float:
@@ -271,3 +281,17 @@ class Recording:
         if (self.arm is None) != (other.arm is None):
             return False
         return self.arm is None or all(np.array_equal(a, b) for a, b in zip(self.arm, other.arm, strict=True))
+
+
+def memmap_blocks(v: np.ndarray, size: int = BLOCK):
+    """(start, float64 block) over ``v``; a memmap is read through its file, so its pages
+    never become resident memory of this process (a 1-hour voltage is 0.3-0.6 GB)."""
+    n = int(v.shape[0])
+    if isinstance(v, np.memmap) and v.filename is not None:
+        with open(v.filename, "rb") as f:
+            f.seek(v.offset)
+            for start in range(0, n, size):
+                yield start, np.fromfile(f, dtype=v.dtype, count=min(size, n - start)).astype(np.float64)
+        return
+    for start in range(0, n, size):
+        yield start, np.asarray(v[start:start + size], dtype=np.float64)

@@ -38,11 +38,13 @@ def to_recording(result: Result, label: str = "") -> Recording:
 
 
 def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any] | None = None,
-              force: bool = False) -> Path:
+              force: bool = False, voltage: str = "csv") -> Path:
     """Write the run atomically: either the whole directory appears or none of it.
 
     An existing run directory is replaced; one holding files the testbench did not
     write is refused unless ``force`` (see :func:`mgs_mj.io.writer.write_recording`).
+    ``voltage="npy"`` writes the load voltage to the binary extension (float32
+    voltage.npy, read back memory-mapped; for long runs) instead of voltage.csv.
 
     A result whose voltage is memory-mapped (a :class:`~mgs_mj.sim.simulate.DiskSink`
     run) is streamed to voltage.csv block by block, so long runs stay in flat memory.
@@ -58,11 +60,14 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
         np.savez_compressed(tmp / "trace.npz", trace=result.trace, columns=np.array(TRACE_COLUMNS),
                             jumps=result.jumps, trace_rate_hz=result.trace_rate_hz)
 
-    if isinstance(result.v_load, np.memmap):
+    if voltage not in ("csv", "npy"):
+        raise ValueError(f"voltage must be 'csv' or 'npy', got {voltage!r}")
+    if isinstance(result.v_load, np.memmap) or voltage == "npy":
         head = dataclasses.replace(result, v_load=np.asarray(result.v_load[:2]),
                                    duration_s=1.0 / result.voltage_rate_hz)
         return write_recording_streamed(out_dir, to_recording(head), result.v_load, result.voltage_rate_hz,
-                                        result.duration_s, extra, force=force)
+                                        result.duration_s, extra, force=force,
+                                        voltage_dtype="<f4" if voltage == "npy" else None)
     return write_recording(out_dir, to_recording(result), extra=extra, force=force)
 
 

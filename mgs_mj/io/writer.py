@@ -8,7 +8,7 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,7 +25,18 @@ from mgs_mj.io.reader import (
     read_imu_csv,
     read_recording,
 )
-from mgs_mj.io.recording import _WRITE_BLOCK, ARM_HEADER, FORMAT, IMU_HEADER, VOLTAGE_HEADER, Recording, RecordingError
+from mgs_mj.io.recording import (
+    _WRITE_BLOCK,
+    ARM_HEADER,
+    FORMAT,
+    IMU_HEADER,
+    NPY_DTYPES,
+    VOLTAGE_HEADER,
+    VOLTAGE_NPY,
+    Recording,
+    RecordingError,
+    memmap_blocks,
+)
 from mgs_mj.motion.excitation import ImuTable
 
 
@@ -73,7 +84,7 @@ def write_imu_csv(path: str | os.PathLike[str], imu: ImuTable) -> None:
             raise RecordingError(target, e.where, f"refusing to write: {e.problem}") from None
 
 
-_OWNED_KEYS = ("format", "excitation", "load_ohm", "duration_s", "benchtop", "imu", "label")
+_OWNED_KEYS = ("format", "excitation", "load_ohm", "duration_s", "benchtop", "imu", "label", "voltage")
 
 
 def _json_default(value: Any) -> Any:
@@ -102,20 +113,21 @@ def _meta_for(rec: Recording) -> dict[str, Any]:
     return meta
 
 
-WRITTEN_FILES = frozenset({"meta.json", "voltage.csv", "imu.csv", "arm.csv", "summary.json", "trace.npz",
+WRITTEN_FILES = frozenset({"meta.json", "voltage.csv", "voltage.npy", "imu.csv", "arm.csv", "summary.json", "trace.npz",
                            "report.html", "video.mp4"})
 """What the testbench itself puts in a recording or run directory (a rerun may replace these)."""
 
 
 CSV_BYTES_PER_SAMPLE = 26       # a voltage.csv row as this writer prints it (1 h at 20 kHz: 1.8 GB)
+NPY_BYTES_PER_SAMPLE = 4        # voltage.npy of a long run (float32)
 SINK_BYTES_PER_SAMPLE = 8       # float64 in a long run's scratch sink
 DISK_MARGIN = 1.1               # ask for this much more than the projection
 
 
 def projected_run_bytes(duration_s: float, streamed: bool, voltage_rate_hz: float = 20_000.0) -> int:
-    """Bytes a run of ``duration_s`` [s] writes: its voltage.csv, plus the scratch sink a
-    streamed (long) run holds until the CSV is written (the trace adds < 2 %)."""
-    per_sample = CSV_BYTES_PER_SAMPLE + (SINK_BYTES_PER_SAMPLE if streamed else 0)
+    """Bytes a run of ``duration_s`` [s] writes: its voltage.csv, or for a streamed (long)
+    run its voltage.npy plus the scratch sink it holds meanwhile (the trace adds < 2 %)."""
+    per_sample = NPY_BYTES_PER_SAMPLE + SINK_BYTES_PER_SAMPLE if streamed else CSV_BYTES_PER_SAMPLE
     return int(duration_s * voltage_rate_hz * per_sample * 1.02)
 
 
@@ -134,10 +146,9 @@ def check_disk(target: str | os.PathLike[str], needed_bytes: int) -> None:
     parent.mkdir(parents=True, exist_ok=True)
     free = shutil.disk_usage(parent).free
     if needed_bytes * DISK_MARGIN > free:
-        rate = CSV_BYTES_PER_SAMPLE * 20_000
-        raise ValueError(f"{target}: this run would write about {_size_text(needed_bytes)} (a 20-kHz voltage.csv "
-                         f"is {_size_text(rate)} per simulated second) but {_size_text(free)} is free there; "
-                         f"shorten --duration or choose --out on a larger disk")
+        raise ValueError(f"{target}: this run would write about {_size_text(needed_bytes)} (the 20-kHz load "
+                         f"voltage) but {_size_text(free)} is free there; shorten --duration or choose --out on "
+                         f"a larger disk")
 
 
 def check_replaceable(target: Path, force: bool) -> None:
@@ -217,7 +228,7 @@ def write_recording(path: str | os.PathLike[str], rec: Recording, overwrite: boo
 
 def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_load: np.ndarray, rate_hz: float,
                              duration_s: float, extra: Callable[[Path], None] | None = None,
-                             force: bool = False) -> Path:
+                             force: bool = False, voltage_dtype: str | None = None) -> Path:
     """Write a recording too long to hold in memory, atomically.
 
     ``head`` carries everything but the long voltage (meta, IMU table, arm trace) and a
@@ -229,7 +240,13 @@ def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_lo
     memory stays flat however long the run. ``extra(tmp_dir)`` may add files (a
     summary) before the directory is committed. An existing ``path`` is replaced on the
     terms of :func:`write_recording` (``force`` as there).
+
+    The voltage goes to the binary extension ``voltage.npy`` (``voltage_dtype`` "<f4" or
+    "<f8"; docs/recording-format.md, "Binary voltage") so it reads back memory-mapped, or
+    with ``voltage_dtype=None`` to voltage.csv.
     """
+    if voltage_dtype is not None and voltage_dtype not in NPY_DTYPES:
+        raise ValueError(f"voltage_dtype must be one of {NPY_DTYPES} or None, got {voltage_dtype!r}")
     target = Path(path)
     if os.path.lexists(target):
         check_replaceable(target, force)
@@ -246,31 +263,39 @@ def write_recording_streamed(path: str | os.PathLike[str], head: Recording, v_lo
         shutil.rmtree(tmp / "head")
         meta = json.loads((tmp / "meta.json").read_text(encoding="utf-8"))
         meta["duration_s"] = float(duration_s)
+        if voltage_dtype is None:
+            _stream_csv(tmp / "voltage.csv", v_load, step, t_fmt)
+        else:
+            _stream_npy(tmp / "voltage.npy", v_load, voltage_dtype)
+            meta["voltage"] = {"format": VOLTAGE_NPY, "file": "voltage.npy", "t0_s": 0.0, "rate_hz": float(rate_hz)}
         (tmp / "meta.json").write_text(json.dumps(meta, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-        with open(tmp / "voltage.csv", "w", encoding="utf-8", newline="") as f:
-            f.write(",".join(VOLTAGE_HEADER) + "\n")
-            row = f"{t_fmt},%.9g\n"
-            for start, v in _blocks(v_load, _WRITE_BLOCK):
-                if not np.all(np.isfinite(v)):
-                    bad = start + int(np.flatnonzero(~np.isfinite(v))[0])
-                    raise RecordingError(target / "voltage.csv", f"line {bad + 2}",
-                                         "refusing to write a non-finite voltage")
-                block = np.column_stack([(start + np.arange(v.size)) * step, v])
-                f.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
         if extra is not None:
             extra(tmp)
     return target
 
 
-def _blocks(v: np.ndarray, size: int) -> Iterator[tuple[int, np.ndarray]]:
-    """(start, block) over ``v``; a memmap is read through its file, so its pages never
-    become resident memory of this process."""
-    n = int(v.shape[0])
-    if isinstance(v, np.memmap) and v.filename is not None:
-        with open(v.filename, "rb") as f:
-            f.seek(v.offset)
-            for start in range(0, n, size):
-                yield start, np.fromfile(f, dtype=v.dtype, count=min(size, n - start)).astype(np.float64)
-        return
-    for start in range(0, n, size):
-        yield start, np.asarray(v[start:start + size], dtype=np.float64)
+def _stream_csv(path: Path, v_load: np.ndarray, step: float, t_fmt: str) -> None:
+    """voltage.csv written block by block, its times k step computed per block."""
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        f.write(",".join(VOLTAGE_HEADER) + "\n")
+        row = f"{t_fmt},%.9g\n"
+        for start, v in memmap_blocks(v_load, _WRITE_BLOCK):
+            _check_finite_block(path, start, v)
+            block = np.column_stack([(start + np.arange(v.size)) * step, v])
+            f.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
+
+
+def _stream_npy(path: Path, v_load: np.ndarray, dtype: str) -> None:
+    """voltage.npy (a 1-D ``dtype`` array) written block by block."""
+    with open(path, "wb") as f:
+        np.lib.format.write_array_header_1_0(f, {"descr": dtype, "fortran_order": False,
+                                                  "shape": (int(v_load.shape[0]),)})
+        for start, v in memmap_blocks(v_load):
+            _check_finite_block(path, start, v)
+            f.write(v.astype(dtype).tobytes())
+
+
+def _check_finite_block(path: Path, start: int, v: np.ndarray) -> None:
+    if not np.all(np.isfinite(v)):
+        bad = start + int(np.flatnonzero(~np.isfinite(v))[0])
+        raise RecordingError(path, f"sample {bad}", "refusing to write a non-finite voltage")

@@ -69,9 +69,12 @@ def swing_arm_inertial(th, thd, thdd, arm_length_m: float, g_m_s2: float) -> tup
     return arm_length_m * thdd + g_m_s2 * np.sin(th), arm_length_m * thd**2 + g_m_s2 * np.cos(th), thd, thdd
 
 
-def float_array(value: Any, name: str, ndim: int) -> np.ndarray:
-    """``value`` as a float64 array of ``ndim`` dimensions (ValueError naming ``name`` otherwise)."""
-    arr = np.asarray(value, dtype=np.float64)
+def float_array(value: Any, name: str, ndim: int, keep_float32: bool = False) -> np.ndarray:
+    """``value`` as a float64 array of ``ndim`` dimensions (ValueError naming ``name``
+    otherwise); with ``keep_float32`` a float32 array (a memory-mapped voltage) is kept as it is."""
+    arr = np.asanyarray(value)  # a memmap stays one
+    if arr.dtype != np.float64 and not (keep_float32 and arr.dtype == np.float32):
+        arr = np.asarray(value, dtype=np.float64)
     if arr.ndim != ndim:
         raise ValueError(f"{name} must be a {ndim}-D array, got shape {arr.shape}")
     return arr
