@@ -226,3 +226,14 @@ def _coerce(key: str, value: Any, kind: type) -> Any:
             raise ParamsError(f"{key} must be an integer, got {_show(value)}")
         return int(as_float)
     return as_float
+
+
+# The unit each field's name ends in (the names are the paper's symbols plus their SI unit).
+_UNIT_SUFFIXES = (("_kg_m2", "kg m^2"), ("_Nm_per_rad", "N m/rad"), ("_Nms2", "N m s^2"), ("_Nms", "N m s"),
+                  ("_Nm", "N m"), ("_m_s2", "m/s^2"), ("_Vs", "V s"), ("_ohm", "ohm"), ("_deg", "deg"),
+                  ("_kg", "kg"), ("_m", "m"), ("_H", "H"))
+
+
+def unit_of(name: str) -> str:
+    """The unit of the Params field ``name`` ("-" for ratios, counts and labels)."""
+    return next((unit for suffix, unit in _UNIT_SUFFIXES if name.endswith(suffix)), "-")

@@ -7,10 +7,12 @@ so a redirected job is never silent for long.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
-EVERY_S = 5.0  # seconds between lines when stderr is not a terminal
+EVERY_S = float(os.environ.get("MGS_PROGRESS_EVERY_S", "5"))
+"""Seconds between lines when stderr is not a terminal (environment MGS_PROGRESS_EVERY_S)."""
 
 
 class Progress:

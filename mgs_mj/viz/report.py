@@ -20,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from mgs_mj.params import Params, unit_of
 from mgs_mj.physics import layout
+from mgs_mj.viz.figures import audit_bar, jump_energies, jump_release, jump_table, pulse_zoom, time_series
 
-PLOT_BINS = 2000
-"""Time bins of the voltage and power plots (min/max envelope, mean power per bin)."""
 STILL_SIZE = (640, 480)
 
 _CSS = """body{font:14px/1.4 system-ui,sans-serif;margin:24px auto;max-width:1100px;color:#222}
@@ -62,41 +62,88 @@ def _run_body(path: Path) -> str:
 
     rec, summary = load_run(path)
     run = RunTrace.load(path) if (path / "trace.npz").exists() else None
+    params = _params_of(summary)
+    bound = _bound(rec, params, summary) if params is not None else None
     parts = [f"<h1>mgs-mj run: {html.escape(path.name)}</h1>", f"<p>{html.escape(rec.label)}</p>"]
-    parts += ["<h2>Summary</h2>", _summary_table(summary) if summary else
+    parts += ["<h2>Summary</h2>", _summary_table(summary, bound) if summary else
               '<p class="note">No summary.json in this directory.</p>']
-    parts += ["<h2>Time series</h2>", _figure(_time_series(rec, run), "Drive, weight, spring and load over the run; "
-                                              "dotted lines mark the start of each spring jump.")]
+    parts += ["<h2>Time series</h2>", _figure(time_series(rec, run, params), "Drive, weight, the spring's "
+                                              "stored energy and the load over the run; dotted lines mark the "
+                                              "start of each spring jump.")]
     if run is not None:
-        parts += ["<h2>Spring jumps</h2>", _figure(_jump_energies(run.jumps), "Energy each jump delivered to "
-                                                   "the load."), _jump_table(run.jumps)]
+        parts += _jump_section(run, params)
     if summary and summary.get("energy_audit"):
-        parts += ["<h2>Energy audit</h2>", _figure(_audit_bar(summary["energy_audit"]),
+        parts += ["<h2>Energy audit</h2>", _figure(audit_bar(summary["energy_audit"]),
                                                    "Where the work done on the weight went.")]
     parts += ["<h2>Stills</h2>", _stills(run) if run is not None else
               '<p class="note">No trace.npz: stills need a simulated run.</p>']
     if summary and summary.get("params"):
-        rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(str(v))}</td></tr>"
-                       for k, v in summary["params"].items())
-        parts += ["<h2>Parameters</h2>", f"<details><summary>model parameters</summary><table>{rows}</table>"
-                                         "</details>"]
+        parts += ["<h2>Parameters</h2>", _params_table(summary["params"])]
     return "\n".join(parts)
 
 
-def _summary_table(s: dict[str, Any]) -> str:
+def _params_of(summary: dict[str, Any] | None) -> Params | None:
+    """The run's parameters from its summary (None when absent or not this version's)."""
+    try:
+        return Params(**summary["params"]) if summary and summary.get("params") else None
+    except (TypeError, ValueError):
+        return None
+
+
+def _bound(rec: Any, params: Params, summary: dict[str, Any]) -> Any:
+    """The generalized-harvester bound (eqs. (3)-(4)) of the run's excitation and weight."""
+    from mgs_mj.physics.bound import harvester_bound
+
+    duration = float(summary.get("sim_s") or rec.duration_s)
+    return harvester_bound(rec.to_excitation(), rec.rig(params), duration)
+
+
+def _jump_section(run: Any, params: Params | None) -> list[str]:
+    parts = ["<h2>Spring jumps</h2>", _figure(jump_energies(run.jumps), "Energy each jump delivered to the load, "
+                                              "against its start time, and their histogram.")]
+    released = eff = None
+    if params is not None and run.jumps.shape[0]:
+        released, eff = jump_release(run, params)
+        ok = np.isfinite(eff)
+        parts.append(f"<p>Jump efficiency (energy to the load / spring energy released): mean "
+                     f"{np.mean(eff[ok]):.3f}, range {np.min(eff[ok]):.3f}-{np.max(eff[ok]):.3f} over "
+                     f"{int(ok.sum())} jumps. <i>Spring energy released</i> = the spring's stored energy "
+                     f"k (beta - eta2 alpha)^2 / 2 at the jump's start, less that at its end, plus the "
+                     f"<i>spring work</i>: the work the rectifier did on the spring during the jump (the "
+                     f"weight winding it while it unwinds). The rest went to the coil, the rotor's losses "
+                     f"and the detent.</p>" if ok.any() else "")
+    if run.jumps.shape[0]:
+        parts.append(_figure(pulse_zoom(run), "One pulse (the jump of median energy) on a millisecond axis: "
+                                              "load voltage and rotor speed."))
+    parts.append(jump_table(run.jumps, released, eff))
+    return parts
+
+
+def _params_table(values: dict[str, Any]) -> str:
+    rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(str(v))}</td><td>{html.escape(unit_of(k))}"
+                   "</td></tr>" for k, v in values.items())
+    return (f"<details><summary>model parameters</summary><table><tr><th>parameter</th><th>value</th>"
+            f"<th>unit</th></tr>{rows}</table></details>")
+
+
+def _summary_table(s: dict[str, Any], bound: Any = None) -> str:
     a, ex = s.get("energy_audit") or {}, s.get("excitation") or {}
     drive = (f"bench {ex.get('freq_hz')} Hz, {ex.get('amp_deg')} deg, arm {ex.get('arm_length_m')} m"
              if ex.get("kind") == "benchtop" else f"IMU table, {ex.get('samples')} samples")
     mj = s.get("mean_jump_energy_J")
-    rows = [("mean power", _num(s.get("mean_power_W"), 1e6, "uW")),
-            ("spring jumps", f"{s.get('n_jumps')} ({s.get('n_extended_jumps', 0)} extended)"),
-            ("mean jump energy to the load", _num(mj, 1e6, "uJ")),
-            ("energy to the load", _num(a.get("load_J"), 1e6, "uJ")),
-            ("work done on the weight", _num(a.get("work_in_J"), 1e6, "uJ")),
-            ("energy audit closure", _num(a.get("closure_rel"), 100, "%")),
-            ("excitation", drive), ("load", f"{s.get('load_ohm')} ohm"), ("damping", str(s.get("damping"))),
-            ("simulated", f"{s.get('sim_s')} s"), ("timestep", f"{s.get('timestep_s')} s"),
-            ("wall time", _num(s.get("wall_s"), 1, "s")), ("real-time factor", _num(s.get("realtime_factor"), 1, "x"))]
+    rows = [("mean power", _num(s.get("mean_power_W"), 1e6, "uW"))]
+    if bound is not None:
+        eff = s["mean_power_W"] / bound.power_W if bound.power_W > 0 else None
+        rows += [("generalized-harvester bound (eqs. (3)-(4), same weight)", _num(bound.power_W, 1e6, "uW")),
+                 ("efficiency (MGS / bound)", _num(eff, 100, "%"))]
+    rows += [("spring jumps", f"{s.get('n_jumps')} ({s.get('n_extended_jumps', 0)} extended)"),
+             ("mean jump energy to the load", _num(mj, 1e6, "uJ")),
+             ("energy to the load", _num(a.get("load_J"), 1e6, "uJ")),
+             ("work done on the weight", _num(a.get("work_in_J"), 1e6, "uJ")),
+             ("energy audit closure", _num(a.get("closure_rel"), 100, "%")),
+             ("excitation", drive), ("load", f"{s.get('load_ohm')} ohm"), ("damping", str(s.get("damping"))),
+             ("simulated", f"{s.get('sim_s')} s"), ("timestep", f"{s.get('timestep_s')} s"),
+             ("wall time", _num(s.get("wall_s"), 1, "s")), ("real-time factor", _num(s.get("realtime_factor"), 1, "x"))]
     return "<table>" + "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(v)}</td></tr>" for k, v in rows) + \
         "</table>"
 
@@ -105,107 +152,14 @@ def _num(v: Any, scale: float, unit: str) -> str:
     return "n/a" if v is None else f"{float(v) * scale:.4g} {unit}"
 
 
-def _time_series(rec: Any, run: Any) -> Any:
-    """Stacked panels: drive, weight angle, spring wind (trace) and voltage, power, energy."""
-    from matplotlib.figure import Figure
-
-    t, v = np.asarray(rec.t_s), np.asarray(rec.v_load_V)
-    panels = 6 if run is not None else 3
-    fig = Figure(figsize=(11, 1.9 * panels), layout="constrained")
-    axes = fig.subplots(panels, 1, sharex=True)
-    if run is not None:
-        tt = run.col("t_s")
-        drive = "arm angle" if run.scene == "benchtop" else "base yaw"
-        axes[0].plot(tt, np.degrees(run.col("drive_rad")), color="C0")
-        axes[0].set_ylabel(f"{drive} [deg]")
-        axes[1].plot(tt, np.degrees(run.col("phi_rad")), color="C1")
-        axes[1].set_ylabel("weight angle phi [deg]")
-        axes[2].plot(tt, np.degrees(run.col("beta_rad")), color="C2", label="spring end beta")
-        axes[2].plot(tt, np.degrees(run.wind()), color="C4", label="wind beta - eta2 alpha")
-        axes[2].set_ylabel("spring [deg]")
-        axes[2].legend(loc="upper left", fontsize=8)
-        for ax in axes:
-            for t0 in run.jumps[:, layout.J_T0]:
-                ax.axvline(t0, color="0.6", lw=0.7, ls=":")
-    tc, lo, hi, p = _binned(t, v, rec.load_ohm)
-    ax_v, ax_p, ax_e = axes[-3:]
-    ax_v.fill_between(tc, lo, hi, color="C3", lw=0)
-    ax_v.set_ylabel("load voltage [V]")
-    ax_p.plot(tc, p * 1e3, color="C5")
-    ax_p.set_ylabel(f"power [mW]\n(mean per {(tc[1] - tc[0]) * 1e3 if tc.size > 1 else 0:.3g} ms)")
-    energy = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] ** 2 + v[:-1] ** 2) * np.diff(t))]) / rec.load_ohm
-    ax_e.plot(t, energy * 1e6, color="C2")
-    ax_e.set_ylabel("energy to load [uJ]")
-    ax_e.set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    return fig
 
 
-def _binned(t: np.ndarray, v: np.ndarray, load_ohm: float) -> tuple[np.ndarray, ...]:
-    """Per time bin: centre [s], min and max voltage [V], mean power v^2/R [W]."""
-    n = max(1, min(PLOT_BINS, v.size))
-    k = v.size // n
-    vv, tt = v[:n * k].reshape(n, k), t[:n * k].reshape(n, k)
-    return tt.mean(axis=1), vv.min(axis=1), vv.max(axis=1), (vv * vv).mean(axis=1) / load_ohm
 
 
-def _jump_energies(jumps: np.ndarray) -> Any:
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(11, 3), layout="constrained")
-    ax = fig.subplots()
-    if jumps.shape[0]:
-        n = np.arange(1, jumps.shape[0] + 1)
-        ext = jumps[:, layout.J_EXT] > 0
-        e = jumps[:, layout.J_E] * 1e6
-        ax.bar(n[~ext], e[~ext], color="C0", label="jump")
-        if ext.any():
-            ax.bar(n[ext], e[ext], color="C3", label="extended jump")
-        ax.axhline(e.mean(), color="k", ls="--", lw=1, label=f"mean {e.mean():.1f} uJ")
-        ax.set_xticks(n if n.size <= 40 else n[::max(1, n.size // 20)])
-        ax.legend(loc="lower right", fontsize=8)
-    else:
-        ax.text(0.5, 0.5, "no spring jumps in this run", ha="center", va="center", transform=ax.transAxes)
-    ax.set_xlabel("jump number")
-    ax.set_ylabel("energy to load [uJ]")
-    ax.grid(alpha=0.3, axis="y")
-    return fig
 
 
-def _audit_bar(a: dict[str, float]) -> Any:
-    """Work in (top bar) against what it went to (bottom bar, stacked), in uJ."""
-    from matplotlib.figure import Figure
-
-    parts = [("load", a.get("load_J")), ("coil", a.get("coil_J")),
-             ("weight viscous", a.get("weight_viscous_J")), ("weight Coulomb", a.get("weight_coulomb_J")),
-             ("rotor viscous", a.get("rotor_viscous_J")), ("stored at end", a.get("stored_change_J"))]
-    parts = [(name, float(v) * 1e6) for name, v in parts if v is not None]
-    w_in = float(a.get("work_in_J") or 0.0) * 1e6
-    parts.append(("residual", w_in - sum(v for _, v in parts)))
-    fig = Figure(figsize=(11, 2.6), layout="constrained")
-    ax = fig.subplots()
-    ax.barh(1, w_in, color="0.5")
-    left = 0.0
-    for i, (name, v) in enumerate(parts):
-        ax.barh(0, v, left=left, color=f"C{i}", label=f"{name} {v:.3g} uJ ({100 * v / w_in if w_in else 0:.1f} %)")
-        left += v
-    ax.set_yticks([0, 1], ["went to", f"work in\n{w_in:.4g} uJ"])
-    ax.set_xlabel("energy [uJ]")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
-    return fig
 
 
-def _jump_table(jumps: np.ndarray) -> str:
-    if not jumps.shape[0]:
-        return ""
-    head = "<tr><th>#</th><th>start [s]</th><th>duration [ms]</th><th>energy [uJ]</th>" \
-           "<th>peak rotor [rad/s]</th><th>spring work [uJ]</th><th>extended</th></tr>"
-    lo = layout
-    rows = "".join(f"<tr><td>{i + 1}</td><td>{r[lo.J_T0]:.4f}</td><td>{(r[lo.J_T1] - r[lo.J_T0]) * 1e3:.1f}</td>"
-                   f"<td>{r[lo.J_E] * 1e6:.2f}</td><td>{r[lo.J_PEAK]:.0f}</td><td>{r[lo.J_WIND] * 1e6:.2f}</td>"
-                   f"<td>{'yes' if r[lo.J_EXT] else 'no'}</td></tr>" for i, r in enumerate(jumps))
-    return f"<details><summary>jump table ({jumps.shape[0]} jumps)</summary><table>{head}{rows}</table></details>"
 
 
 def still_times(run: Any) -> list[tuple[float, str]]:

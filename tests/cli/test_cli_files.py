@@ -59,3 +59,12 @@ def test_sigterm_on_a_long_run_cleans_its_scratch_and_a_killed_ones_is_swept_nex
     assert len(_scratch(tmp_path, "long")) == 1  # SIGKILL cannot clean up ...
     assert _cli("bench", "--duration", "1", "--out", str(out), "--quiet").returncode == 0
     assert _scratch(tmp_path, "long") == []  # ... the next run into the same place sweeps it
+
+
+def test_a_redirected_run_reports_progress_while_it_runs(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "mgs_mj.cli", "bench", "--duration", "120", "--out", str(tmp_path / "r")],
+                       capture_output=True, text=True, env={**os.environ, "MGS_PROGRESS_EVERY_S": "0.1"})
+    assert p.returncode == 0
+    lines = [line for line in p.stderr.splitlines() if line.startswith("bench [")]
+    assert len(lines) >= 2 and lines[-1].split("]")[1].strip().startswith("100.0%")
+    assert "\r" not in p.stderr  # plain lines, not a redrawn bar, when stderr is a file

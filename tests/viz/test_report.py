@@ -149,3 +149,36 @@ def test_report_renders_in_headless_chromium(run_dir, tmp_path):
     dom = subprocess.run(flags + ["--dump-dom", page.as_uri()], check=True, capture_output=True, text=True,
                          timeout=120).stdout
     assert len(_Page(dom).imgs) == len(_Page(page.read_text()).imgs) > 0
+
+
+def test_run_report_carries_the_bound_efficiency_and_jump_physics(run_dir):
+    from mgs_mj.params import Params
+    from mgs_mj.physics.bound import harvester_bound
+    from mgs_mj.viz.figures import jump_release
+
+    summary = json.loads((run_dir / "summary.json").read_text())
+    text = " ".join(_Page((run_dir / "report.html").read_text()).text)
+    p = Params(**summary["params"])
+    bound = harvester_bound(BenchExcitation(1.25, 25.0), p, summary["sim_s"]).power_W
+    assert bound > summary["mean_power_W"] > 0  # the MGS never beats the ideal damper on the same weight
+    assert f"{bound * 1e6:.4g} uW" in text and f"{100 * summary['mean_power_W'] / bound:.4g} %" in text
+    assert "spring stored" not in text and "Spring energy released" in text and "spring work" in text
+    released, eff = jump_release(RunTrace.load(run_dir), p)
+    # every jump loses at least its coil share R_c / (R_c + R_l) of what reaches the circuit
+    assert np.all((eff > 0.3) & (eff < summary["load_ohm"] / (summary["load_ohm"] + p.R_c_ohm)))
+    assert np.all(released > 50e-6)  # most of the ~150-uJ break-away energy is released each time
+    assert "N m/rad" in text and "kg m^2" in text  # units in the parameter table
+
+
+@pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium is absent (apt-get install -y chromium)")
+def test_report_fits_a_1280_px_window(run_dir, tmp_path):
+    flags = [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--hide-scrollbars"]
+    shot = tmp_path / "wide.png"
+    subprocess.run(flags + [f"--screenshot={shot}", "--window-size=1280,6000", (run_dir / "report.html").as_uri()],
+                   check=True, capture_output=True, timeout=120)
+    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
+    assert pixels.shape == (6000, 1280)
+    # nothing reaches the window's edges: content cut off on the right would touch them
+    assert pixels[:, -12:].min() > 240 and pixels[:, :12].min() > 240
