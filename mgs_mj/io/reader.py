@@ -9,40 +9,33 @@ import dataclasses
 import json
 import math
 import os
-import warnings
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mgs_mj.io.tables import check_abs, check_cover, check_time, line_of_row, read_table
+
 if TYPE_CHECKING:
     pass
 
 from mgs_mj.io.recording import (
-    _HEADER_LIMIT,
     ARM_HEADER,
-    COVER_REL_TOL,
     DEG_SUSPECT_P99,
     EXCITATIONS,
     FORMAT,
     G_SUSPECT_MAX,
     G_SUSPECT_MEDIAN,
     IMU_HEADER,
-    JITTER_REL_TOL,
     LOAD_RANGE_OHM,
     MAX_ABS_ACC,
     MAX_ABS_ARM,
     MAX_ABS_GYRO,
     MAX_ABS_T,
     MAX_ABS_V,
-    MAX_CSV_BYTES,
     MAX_META_BYTES,
-    MIN_STEP_S,
     MIN_VOLTAGE_RATE_HZ,
     NPY_DTYPES,
-    PRECISION_LINES,
-    PRINT_DIGITS_ASSUMED,
     RATE_REL_TOL,
     VOLTAGE_HEADER,
     VOLTAGE_NPY,
@@ -214,200 +207,28 @@ def _voltage_block(path: Path, meta: dict[str, Any]) -> tuple[str, float, float]
 # ------------------------------------------------------------------------------------ CSV files
 
 
-def _open_text(path: Path):
-    # Universal newlines (LF, CRLF, CR); undecodable bytes become U+FFFD and then fail as numbers.
-    return open(path, encoding="utf-8", errors="replace", newline=None)
 
 
-def _header_names(line: str) -> tuple[str, ...]:
-    return tuple(name.strip() for name in line.lstrip("\ufeff").strip().split(","))
 
 
-def _is_number(text: str) -> bool:
-    """What numpy's loadtxt accepts as a float (ASCII, no digit underscores)."""
-    s = text.strip(" \t\f\v\r")
-    if not s.isascii() or "_" in s:
-        return False
-    try:
-        float(s)
-    except ValueError:
-        return False
-    return True
 
 
-def _diagnose(path: Path, header: Sequence[str], numpy_message: str) -> RecordingError:
-    """Slow second pass after the fast parser failed: find the first bad line."""
-    n = len(header)
-    with _open_text(path) as f:
-        f.readline(_HEADER_LIMIT)
-        for lineno, line in enumerate(f, start=2):
-            body = line.rstrip("\n")
-            if body == "":
-                continue
-            fields = body.split(",")
-            if len(fields) != n:
-                return RecordingError(path, f"line {lineno}",
-                                      f"expected {n} comma-separated fields ({','.join(header)}), "
-                                      f"found {len(fields)}: {_show(body)}")
-            for name, text in zip(header, fields, strict=True):
-                if not _is_number(text):
-                    return RecordingError(path, f"line {lineno}, column {name}",
-                                          f"not a number: {_show(text)}")
-    return RecordingError(path, "", f"cannot parse the data: {_one_line(numpy_message)[:160]}")
 
 
-def _line_of_row(path: Path, row: int) -> str:
-    """'line N' of data row `row` (0-based; blank lines are skipped like the parser does)."""
-    k = -1
-    with _open_text(path) as f:
-        f.readline(_HEADER_LIMIT)
-        for lineno, line in enumerate(f, start=2):
-            if line != "\n":
-                k += 1
-                if k == row:
-                    return f"line {lineno}"
-    return f"data row {row + 1}"
 
 
-def _read_table(path: Path, header: Sequence[str]) -> np.ndarray:
-    """The data rows of a CSV file with exactly `header`, as a finite float64 (N >= 2, ncols) array."""
-    n = len(header)
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise RecordingError(path, "", "file is missing") from None
-    except OSError as e:
-        raise RecordingError(path, "", f"cannot read: {e.strerror or e}") from None
-    if not path.is_file():
-        raise RecordingError(path, "", "not a regular file")
-    if st.st_size > MAX_CSV_BYTES:
-        raise RecordingError(path, "", f"{st.st_size / 1e9:.1f} GB; CSV files are limited to "
-                                       f"{MAX_CSV_BYTES / 1e9:.1f} GB (split the run into shorter ones)")
-    try:
-        with _open_text(path) as f:
-            first = f.readline(_HEADER_LIMIT)
-            if _header_names(first) != tuple(header):
-                hint = " (header line missing?)" if _is_number(first.split(",")[0]) else ""
-                raise RecordingError(path, "line 1", f"header must be {','.join(header)!r}, "
-                                                     f"found {_show(first.strip())}{hint}")
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # "input contained no data" is reported below
-                data = np.loadtxt(f, delimiter=",", comments=None, ndmin=2, dtype=np.float64)
-    except ValueError as e:
-        if isinstance(e, RecordingError):
-            raise
-        raise _diagnose(path, header, str(e)) from None
-    except OSError as e:
-        raise RecordingError(path, "", f"cannot read: {e.strerror or e}") from None
-    if data.shape[0] < 2:
-        raise RecordingError(path, "", f"needs at least 2 data rows, found {data.shape[0]}")
-    if data.shape[1] != n:
-        raise RecordingError(path, _line_of_row(path, 0),
-                             f"expected {n} comma-separated fields ({','.join(header)}), "
-                             f"found {data.shape[1]}")
-    finite = np.isfinite(data)
-    if not finite.all():
-        row, col = np.argwhere(~finite)[0]
-        raise RecordingError(path, f"{_line_of_row(path, int(row))}, column {header[col]}",
-                             f"not a finite number ({float(data[row, col])!r})")
-    return data
 
 
-def _rounding_6_digits(t: np.ndarray) -> np.ndarray:
-    """Half a unit in the 6th significant digit of each |t| [s]: the error of %.6g printing."""
-    with np.errstate(divide="ignore"):
-        exponent = np.floor(np.log10(np.abs(t)))
-    return 0.5 * 10.0 ** (exponent - (PRINT_DIGITS_ASSUMED - 1))
 
 
-def _printed_decimals(path: Path, lines: int = PRECISION_LINES) -> int | None:
-    """Decimals of the time column when the file prints it fixed-point with one count
-    of decimals (``%.6f``, as DAQ exports do) in its first ``lines`` rows, else None."""
-    seen = set()
-    with _open_text(path) as f:
-        f.readline(_HEADER_LIMIT)
-        for _, line in zip(range(lines), f, strict=False):
-            field = line.split(",", 1)[0].strip().lower()
-            if not field:
-                continue
-            if "e" in field or "." not in field:
-                return None
-            seen.add(len(field.partition(".")[2]))
-            if len(seen) > 1:
-                return None
-    return seen.pop() if seen else None
 
 
-def _resolution_text(res: float) -> str:
-    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
-        if res >= scale * 0.999:
-            return f"{res / scale:g} {unit}"
-    return f"{res:g} s"
 
 
-def _check_time(path: Path, t: np.ndarray, column: str = "t_s") -> tuple[np.ndarray, float, str]:
-    """Check strictly increasing, uniform, sane times.
-
-    Returns (the times to use, the mean step [s], a note). Times printed fixed-point
-    with d decimals may jitter by their rounding (10^-d s): when only that explains the
-    jitter, they are read as the uniform grid t_0 + k step and the note says so.
-    """
-    big = np.flatnonzero(np.abs(t) > MAX_ABS_T)
-    if big.size:
-        i = int(big[0])
-        raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
-                             f"time {float(t[i])!r} s is absurd (|t| > {MAX_ABS_T:g} s); time 0 is the start "
-                             f"of actuation (epoch timestamps?)")
-    dt = np.diff(t)
-    bad = np.flatnonzero(~(dt > 0))
-    if bad.size:
-        i = int(bad[0]) + 1
-        hint = " (duplicate time: written with too few digits?)" if dt[i - 1] == 0 else ""
-        raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
-                             f"time not strictly increasing: {float(t[i])!r} after {float(t[i - 1])!r}{hint}")
-    step = float(t[-1] - t[0]) / (t.size - 1)
-    if step < MIN_STEP_S:
-        raise RecordingError(path, f"column {column}",
-                             f"absurd sample step {step:.3g} s (more than {1 / MIN_STEP_S:.0e} samples/s)")
-    q6 = _rounding_6_digits(t)
-    decimals = _printed_decimals(path)
-    res = 10.0 ** -decimals if decimals is not None else 0.0
-    q = np.maximum(q6, 0.5 * res)
-    tol = np.minimum(np.maximum(JITTER_REL_TOL * step, 1.01 * (q[:-1] + q[1:])), 0.5 * step)
-    dev = np.abs(dt - step)
-    if (dev > tol).any():
-        with np.errstate(all="ignore"):  # tol may underflow to 0 for absurdly small steps
-            ratio = dev / tol
-        # the first step among the worst: a gap or a displaced sample, not their effect on the mean
-        i = int(np.argmax(ratio >= 0.5 * ratio.max())) + 1
-        printed = f"; times printed to {_resolution_text(res)}" if res else ""
-        raise RecordingError(path, f"{_line_of_row(path, i)}, column {column}",
-                             f"non-uniform sampling: step {dt[i - 1]:.9g} s here, mean step {step:.9g} s "
-                             f"(mgs-recording/1 needs uniform sampling{printed})")
-    tol6 = np.minimum(np.maximum(JITTER_REL_TOL * step, 1.01 * (q6[:-1] + q6[1:])), 0.5 * step)
-    if (dev > tol6).any():
-        note = (f"{path.name}: timestamps rounded to {_resolution_text(res)}; read as a uniform "
-                f"{1 / step:.6g} Hz grid from t = {float(t[0]):.6g} s")
-        return t[0] + np.arange(t.size) * step, step, note
-    return t, step, ""
 
 
-def _check_abs(path: Path, data: np.ndarray, header: Sequence[str], cols: Sequence[int],
-               limit: float, unit: str) -> None:
-    block = np.abs(data[:, cols])
-    over = block > limit
-    if over.any():
-        row, j = np.argwhere(over)[0]
-        raise RecordingError(path, f"{_line_of_row(path, int(row))}, column {header[cols[j]]}",
-                             f"absurd value {float(data[row, cols[j]])!r} (|value| > {limit:g} {unit})")
 
 
-def _check_cover(path: Path, span: float, step: float, duration_s: float, n: int) -> None:
-    tol = max(1.001 * step, COVER_REL_TOL * duration_s)
-    if span < duration_s - tol:
-        raise RecordingError(path, "column t_s",
-                             f"meta.json says duration_s={duration_s:g} but {path.name} spans {span:.6g} s "
-                             f"({n} samples at {1 / step:.6g} Hz)")
 
 
 def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float, str]:
@@ -415,8 +236,8 @@ def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float, str]
     t = np.ascontiguousarray(data[:, 0])
     acc = np.ascontiguousarray(data[:, 1:4])
     gyro = np.ascontiguousarray(data[:, 4:7])
-    t, step, note = _check_time(path, t)
-    _check_abs(path, data, IMU_HEADER, (1, 2, 3), MAX_ABS_ACC, "m/s^2")  # (data in g is never absurd)
+    t, step, note = check_time(path, t)
+    check_abs(path, data, IMU_HEADER, (1, 2, 3), MAX_ABS_ACC, "m/s^2")  # (data in g is never absurd)
     med = float(np.median(np.sqrt(np.einsum("ij,ij->i", acc, acc))))
     if G_SUSPECT_MEDIAN[0] <= med <= G_SUSPECT_MEDIAN[1] and float(np.max(np.abs(acc))) <= G_SUSPECT_MAX:
         raise RecordingError(path, "columns ax,ay,az",
@@ -428,7 +249,7 @@ def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float, str]
         raise RecordingError(path, "columns gx,gy,gz",
                              f"gyroscope looks like deg/s (99th percentile |w| = {p99:.3g} > "
                              f"{DEG_SUSPECT_P99:g} rad/s); mgs-recording/1 needs rad/s: multiply by pi/180")
-    _check_abs(path, data, IMU_HEADER, (4, 5, 6), MAX_ABS_GYRO, "rad/s")
+    check_abs(path, data, IMU_HEADER, (4, 5, 6), MAX_ABS_GYRO, "rad/s")
     return ImuTable(t, acc, gyro), step, note
 
 
@@ -439,21 +260,21 @@ def read_imu_csv(path: str | os.PathLike[str]) -> ImuTable:
         RecordingError: naming the file and line/column for any violation of mgs-recording/1.
     """
     p = Path(path)
-    return _imu_from_table(p, _read_table(p, IMU_HEADER))[0]
+    return _imu_from_table(p, read_table(p, IMU_HEADER))[0]
 
 
 def _read_voltage(path: Path, duration_s: float) -> tuple[np.ndarray, np.ndarray, str]:
-    data = _read_table(path, VOLTAGE_HEADER)
+    data = read_table(path, VOLTAGE_HEADER)
     t = np.ascontiguousarray(data[:, 0])
     v = np.ascontiguousarray(data[:, 1])
-    t, step, note = _check_time(path, t)
+    t, step, note = check_time(path, t)
     rate = 1.0 / step
     if rate < MIN_VOLTAGE_RATE_HZ * (1 - RATE_REL_TOL):
         raise RecordingError(path, "column t_s",
                              f"sampled at {rate:.6g} Hz; mgs-recording/1 needs "
                              f">= {MIN_VOLTAGE_RATE_HZ / 1e3:g} kHz")
-    _check_abs(path, data, VOLTAGE_HEADER, (1,), MAX_ABS_V, "V")
-    _check_cover(path, float(t[-1] - t[0]), step, duration_s, t.size)
+    check_abs(path, data, VOLTAGE_HEADER, (1,), MAX_ABS_V, "V")
+    check_cover(path, float(t[-1] - t[0]), step, duration_s, t.size)
     return t, v, note
 
 
@@ -478,7 +299,7 @@ def _read_voltage_npy(path: Path, t0_s: float, rate_hz: float, duration_s: float
             raise RecordingError(path, f"sample {i}", f"not a finite voltage within {MAX_ABS_V:g} V "
                                                       f"({float(block[bad[0]])!r})")
     n, step = int(v.shape[0]), 1.0 / rate_hz
-    _check_cover(path, (n - 1) * step, step, duration_s, n)
+    check_cover(path, (n - 1) * step, step, duration_s, n)
     t = np.arange(n, dtype=np.float64)
     t /= rate_hz
     if t0_s:
@@ -487,12 +308,12 @@ def _read_voltage_npy(path: Path, t0_s: float, rate_hz: float, duration_s: float
 
 
 def _read_arm(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    data = _read_table(path, ARM_HEADER)
-    t, _, _ = _check_time(path, np.ascontiguousarray(data[:, 0]))
+    data = read_table(path, ARM_HEADER)
+    t, _, _ = check_time(path, np.ascontiguousarray(data[:, 0]))
     over = np.flatnonzero(np.abs(data[:, 1]) > MAX_ABS_ARM)
     if over.size:
         i = int(over[0])
-        raise RecordingError(path, f"{_line_of_row(path, i)}, column arm_angle_rad",
+        raise RecordingError(path, f"{line_of_row(path, i)}, column arm_angle_rad",
                              f"|angle| = {abs(data[i, 1]):.6g} > 2 pi rad (degrees instead of radians?)")
     return t, np.ascontiguousarray(data[:, 1])
 
@@ -534,9 +355,9 @@ def read_recording(path: str | os.PathLike[str]) -> Recording:
         if not imu_path.exists():
             raise RecordingError(imu_path, "",
                                  f"file is missing (meta.json key 'imu.file' names {info.imu_file!r})")
-        imu, imu_step, imu_note = _imu_from_table(imu_path, _read_table(imu_path, IMU_HEADER))
+        imu, imu_step, imu_note = _imu_from_table(imu_path, read_table(imu_path, IMU_HEADER))
         notes += [imu_note] if imu_note else []
-        _check_cover(imu_path, imu.span_s, imu_step, info.duration_s, imu.t_s.size)
+        check_cover(imu_path, imu.span_s, imu_step, info.duration_s, imu.t_s.size)
     elif (d / "arm.csv").exists():
         arm = _read_arm(d / "arm.csv")
     return Recording(excitation=info.excitation, load_ohm=info.load_ohm, duration_s=info.duration_s,
