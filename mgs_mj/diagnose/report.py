@@ -27,6 +27,10 @@ if TYPE_CHECKING:
 OVERLAY_S = 0.12
 """Length of the pulse overlays after the onset [s]."""
 VERDICT_WORDS = {"missing_physics": "Missing physics", "none": "No missing physics detected"}
+_CSS = ("body{font-family:sans-serif;max-width:1180px;margin:24px auto;padding:0 24px}"
+        "img{max-width:100%;height:auto;display:block}table{border-collapse:collapse;margin:0.5em 0;display:block;"
+        "overflow-x:auto;max-width:100%}td,th{border:1px solid #bbb;padding:2px 6px;font-size:0.9em}"
+        "h1{font-size:1.4em}.verdict{font-size:1.2em;padding:0.6em;background:#f3f3f3;border-left:6px solid #555}")
 
 
 def _png(fig) -> str:
@@ -189,12 +193,37 @@ def _table(rows: list[list[Any]], head: list[str]) -> str:
     return "\n".join(out) + "</table>"
 
 
+UNCONSTRAINED_RATIO = 10.0
+"""A standard error above this many times the larger of |value| and |baseline| says the data do not
+constrain the parameter; the report then says "unconstrained" rather than a meaningless number."""
+
+
+def uncertainty_text(value: float, stderr: float | None, baseline: float | None = None) -> str:
+    """"+- 2.1e-06" for a usable standard error, "unconstrained" when there is none or it dwarfs the value."""
+    scale = max(abs(value), abs(baseline or 0.0))
+    if stderr is None or not math.isfinite(stderr) or stderr > UNCONSTRAINED_RATIO * scale:
+        return "unconstrained"
+    return f"+- {stderr:.2g}"
+
+
 def _params_txt(p: dict | None) -> str:
     if not p:
         return "-"
-    return ", ".join(f"{k} = {v['value']:.3g}" + (f" +- {v['stderr']:.2g}" if v.get("stderr") is not None
-                                                   and math.isfinite(v["stderr"]) else "") + f" {v['unit']}"
-                     for k, v in p.items())
+    parts = []
+    for k, v in p.items():
+        unc = uncertainty_text(v["value"], v.get("stderr"), v.get("baseline"))
+        parts.append(f"{k} = {v['value']:.3g} {v['unit']} ({unc})")
+    return ", ".join(parts)
+
+
+def headline(d: Diagnosis) -> tuple[str, str]:
+    """(verdict words, the explanation without them): the page says the verdict once."""
+    words = VERDICT_WORDS[d.verdict]
+    text = d.explanation
+    if text.lower().startswith(words.lower()):
+        text = text[len(words):].lstrip(" :.")
+        text = text[:1].upper() + text[1:]
+    return words, text
 
 
 def write_report(d: Diagnosis, out_dir: str | Path) -> Path:
@@ -215,15 +244,14 @@ def write_report(d: Diagnosis, out_dir: str | Path) -> Path:
               r["pulse_energy_scatter"], r["weak"]] for r in doc["recordings"]]
     runners = [[r["effect"], _params_txt(r["parameters"]), r["chi2"], r["penalised_chi2"], r["held_out_gain"],
                 r["why_lost"]] for r in doc["runners_up"]]
-    params = [[k, v["value"], v["stderr"], v["unit"], v["baseline"]] for k, v in doc["parameters"].items()]
+    params = [[k, v["value"], uncertainty_text(v["value"], v["stderr"], v["baseline"]), v["unit"], v["baseline"]]
+              for k, v in doc["parameters"].items()]
     worst = [[w["recording"], w["feature"], w["rec"], w["sim"], w["z"]] for w in d.located.get("worst_features", [])]
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>mgs-mj diagnosis</title>",
-        "<style>body{font-family:sans-serif;max-width:1400px;margin:2em auto}table{border-collapse:collapse;"
-        "margin:0.5em 0}td,th{border:1px solid #bbb;padding:2px 6px;font-size:0.9em}h1{font-size:1.4em}"
-        ".verdict{font-size:1.2em;padding:0.6em;background:#f3f3f3;border-left:6px solid #555}</style></head><body>",
+        f"<style>{_CSS}</style></head><body>",
         "<h1>mgs-mj diagnose</h1>",
-        f"<p class='verdict'><b>{VERDICT_WORDS[d.verdict]}</b>: {html.escape(d.explanation)}</p>",
+        "<p class='verdict'><b>{}</b>: {}</p>".format(*(html.escape(x) for x in headline(d))),
         f"<p>Baseline: {html.escape(d.baseline)}; {len(d.measured)} recordings; held-out gain "
         f"{doc['held_out_gain'] if doc['held_out_gain'] is None else round(doc['held_out_gain'], 1)}; "
         f"{d.n_runs} simulations in {d.wall_s:.0f} s.</p>",

@@ -39,3 +39,37 @@ def test_report_of_a_clean_baseline(tmp_path):
     text = write_report(d, tmp_path).read_text()
     assert "No missing physics detected" in text and "Fitted parameters" not in text
     assert text.count("data:image/png;base64,") == 4
+
+
+def test_an_unconstrained_parameter_says_so():
+    from mgs_mj.diagnose.report import uncertainty_text
+
+    assert uncertainty_text(2.0e-4, 1.6e7) == "unconstrained"
+    assert uncertainty_text(2.0e-4, float("nan")) == "unconstrained"
+    assert uncertainty_text(2.0e-4, None) == "unconstrained"
+    assert uncertainty_text(0.0, 3e-5, baseline=0.0) == "unconstrained"
+    assert uncertainty_text(7.5e-5, 2.1e-6) == "+- 2.1e-06"
+
+
+def test_the_verdict_is_said_once_and_the_page_fits_1280_px(found, tmp_path):
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    import numpy as np
+    from PIL import Image
+
+    text = write_report(found, tmp_path / "rep").read_text()
+    verdict = re.search(r"<p class='verdict'>(.*?)</p>", text).group(1)
+    assert verdict.lower().count("missing physics") == 1 and "+- nan" not in text and "e+07" not in text
+    chromium = Path("/usr/bin/chromium")
+    if not chromium.exists() or shutil.which("chromium") is None:
+        pytest.skip("/usr/bin/chromium is absent")
+    shot = tmp_path / "shot.png"
+    subprocess.run([str(chromium), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    "--hide-scrollbars", f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
+                    "--window-size=1280,5000", (tmp_path / "rep" / "report.html").as_uri()],
+                   check=True, capture_output=True, timeout=120)
+    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
+    assert pixels[:, -12:].min() > 240 and pixels[:, :12].min() > 240  # margins: nothing runs off the page
