@@ -20,7 +20,8 @@ import numpy as np
 from mgs_mj.io.runs import write_run
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.sim.simulate import run
-from mgs_mj.viz.render import RunRenderer, RunTrace, bind_gl, gl_backend, render_run_video
+from mgs_mj.viz.render import RunRenderer, bind_gl, gl_backend, render_run_video
+from mgs_mj.viz.trace import RunTrace
 
 W, H = 640, 480
 

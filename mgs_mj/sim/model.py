@@ -49,5 +49,7 @@ def load_model(scene: str, params: Params, timestep: float) -> mujoco.MjModel:
     if scene == "benchtop":
         mount = spec.frame("housing_mount")
         mount.pos = [mount.pos[0], mount.pos[1], -params.arm_length_m]
+        closeup = spec.camera("closeup")  # the camera rides with the housing wherever the arm puts it
+        closeup.pos = [closeup.pos[0], closeup.pos[1], -params.arm_length_m]
         spec.option.gravity = [0.0, 0.0, -params.g_m_s2]
     return spec.compile()

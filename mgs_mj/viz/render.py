@@ -27,6 +27,9 @@ from typing import Any
 import numpy as np
 
 from mgs_mj.physics import layout
+from mgs_mj.viz.labels import ViewLabels
+from mgs_mj.viz.overlay import Overlay
+from mgs_mj.viz.trace import RunTrace
 
 CAMERAS = ("overview", "closeup", "both")
 MSAA_SAMPLES = 0
@@ -35,13 +38,8 @@ SLOWMO_MARGIN_S = 0.1
 """Slow motion covers each spring jump from this long before its start to this long after its end [s]."""
 PANEL_FRAC = 0.3
 """Share of the frame height taken by the overlay panel under the camera views (at least 100 px or 45 %)."""
-VOLTAGE_WINDOW_S = 2.0
-"""Span of the scrolling load-voltage graph [s of simulated time], divided by the slow-motion factor."""
 
 _OFF = ("disable", "disabled", "off", "false", "0")
-_BG, _FG, _DIM = (18, 20, 24), (225, 228, 232), (120, 126, 134)
-_C_VOLT, _C_ENERGY, _C_SLOW = (255, 170, 60), (90, 200, 120), (255, 95, 95)
-_C_PLUS, _C_MINUS, _C_FREE = (90, 200, 120), (90, 150, 255), (80, 84, 92)
 
 
 class RenderUnavailable(RuntimeError):
@@ -78,84 +76,6 @@ def bind_gl() -> None:
         raise RenderUnavailable(f"cannot load the {backend} GL backend: {exc}") from exc
 
 
-@dataclass(frozen=True)
-class RunTrace:
-    """A finished run as the renderer and the report read it (SI units, time from t = 0).
-
-    Attributes:
-        scene: "benchtop" or "wrist".
-        trace: trace.npz rows; :meth:`col` gives a column by its name in ``sim.coupling.TRACE_COLUMNS``.
-        jumps: spring jumps, columns ``mechanism.layout.J_*``.
-        t_v, v_load: load-voltage sample times [s] and voltage [V] from the recording.
-    """
-
-    path: Path
-    scene: str
-    label: str
-    params: Any
-    load_ohm: float
-    trace: np.ndarray
-    columns: tuple[str, ...]
-    jumps: np.ndarray
-    t_v: np.ndarray
-    v_load: np.ndarray
-    summary: dict[str, Any] | None
-
-    @classmethod
-    def load(cls, run_dir: str | Path) -> RunTrace:
-        """Read a run directory written by :func:`mgs_mj.io.runs.write_run`."""
-        from mgs_mj.io.runs import load_run
-        from mgs_mj.params import Params
-
-        path = Path(run_dir)
-        rec, summary = load_run(path)
-        npz_path = path / "trace.npz"
-        if not npz_path.exists():
-            raise FileNotFoundError(f"{npz_path} is missing: rendering needs a simulated run (mgs-mj bench/imu)")
-        with np.load(npz_path) as z:
-            trace, columns, jumps = z["trace"], tuple(str(c) for c in z["columns"]), z["jumps"]
-        if summary and summary.get("params"):
-            raw = dict(summary["params"])
-            params = Params.nominal(raw.pop("damping", "hybrid")).replace(**raw)
-        else:
-            params = Params.nominal()
-        return cls(path=path, scene="benchtop" if rec.excitation == "benchtop" else "wrist", label=rec.label,
-                   params=params, load_ohm=rec.load_ohm, trace=trace, columns=columns,
-                   jumps=jumps.reshape(-1, layout.J_SIZE), t_v=np.asarray(rec.t_s), v_load=np.asarray(rec.v_load_V),
-                   summary=summary)
-
-    def col(self, name: str) -> np.ndarray:
-        """A trace column by name ("t_s", "phi_rad", "beta_rad", ...)."""
-        return self.trace[:, self.columns.index(name)]
-
-    @property
-    def t_end(self) -> float:
-        """Time of the last trace row [s]."""
-        return float(self.trace[-1, 0])
-
-    def wind(self) -> np.ndarray:
-        """Spring wind beta - eta2 alpha at each trace row [rad] (tau_s / k)."""
-        return self.col("beta_rad") - self.params.eta2 * self.col("alpha_rad")
-
-    def at(self, t: np.ndarray | float) -> dict[str, np.ndarray]:
-        """State at times ``t`` [s]: angles and energy interpolated, the ratchet edge held."""
-        tt = self.col("t_s")
-        t = np.asarray(t, dtype=float)
-        out = {name: np.interp(t, tt, self.col(name))
-               for name in ("drive_rad", "phi_rad", "beta_rad", "alpha_rad", "alphad_rad_s", "load_energy_J")}
-        out["wind_rad"] = np.interp(t, tt, self.wind())
-        out["edge"] = self.col("edge")[np.clip(np.searchsorted(tt, t, side="right") - 1, 0, tt.size - 1)]
-        return out
-
-    def voltage(self, t: float) -> float:
-        """Load voltage at ``t`` [V] (linear between samples)."""
-        return float(np.interp(t, self.t_v, self.v_load))
-
-    def mean_power(self, t0: float, t1: float) -> float:
-        """Mean load power v^2 / R_l over [t0, t1] [W] (the nearest sample when the span holds none)."""
-        i0, i1 = np.searchsorted(self.t_v, [t0, t1])
-        v = self.v_load[i0:i1] if i1 > i0 else np.array([self.voltage(t1)])
-        return float(np.mean(v * v) / self.load_ohm)
 
 
 def slowmo_windows(jumps: np.ndarray, margin_s: float = SLOWMO_MARGIN_S) -> np.ndarray:
@@ -212,7 +132,8 @@ class RunRenderer:
                       (("drive_rad", drive), ("phi_rad", "weight_hinge"), ("beta_rad", "barrel_hinge"),
                        ("alpha_rad", "rotor_hinge"))}
         self._cams = [(_camera(m, name), i * self._view_w) for i, name in enumerate(cams)]
-        self._overlay = _Overlay(run, width, self.panel_height, span or (0.0, run.t_end))
+        self._labels = ViewLabels(m, run.scene, max(9, min(14, self.view_height // 28)))
+        self._overlay = Overlay(run, width, self.panel_height, span or (0.0, run.t_end))
         bind_gl()
         try:
             self._renderer = mujoco.Renderer(m, self.view_height, self._view_w)
@@ -247,7 +168,10 @@ class RunRenderer:
         out = np.empty((self.height, self.width, 3), dtype=np.uint8)
         for cam, x0 in self._cams:
             self._renderer.update_scene(self._d, camera=cam)
-            out[:self.view_height, x0:x0 + self._view_w] = self._renderer.render()
+            view = out[:self.view_height, x0:x0 + self._view_w]
+            view[:] = self._renderer.render()
+            if isinstance(cam, str):
+                self._labels.draw(view, self._m, self._d, int(self._m.camera(cam).id), closeup=cam == "closeup")
         out[self.view_height:] = self._overlay.draw(t, dt, state, slowmo)
         return out
 
@@ -271,109 +195,10 @@ def _check_size(width: int, height: int) -> None:
             raise ValueError(f"{name} must be an even number of pixels in 64..4096, got {v}")
 
 
-def _si(value: float, unit: str) -> str:
-    """``value`` with an SI prefix (m, u, n) and ``unit``, 3 significant digits."""
-    for scale, prefix in ((1.0, ""), (1e-3, "m"), (1e-6, "u"), (1e-9, "n")):
-        if abs(value) >= scale:
-            return f"{value / scale:.3g} {prefix}{unit}"
-    return f"0 {unit}"
 
 
-class _Overlay:
-    """The panel under the views: readouts, rectifier state, spring gauge and two graphs."""
-
-    def __init__(self, run: RunTrace, width: int, height: int, span: tuple[float, float]):
-        from PIL import Image, ImageDraw, ImageFont
-
-        self.run = run
-        self.fs = max(9, min((height - 4) // 8 - 3, width // 45))
-        self.font = ImageFont.load_default(size=self.fs)
-        pad, top = max(4, width // 100), self.fs + 6
-        self.text_w = int(0.36 * width)
-        gw = (width - self.text_w - 3 * pad) // 2
-        self.boxes = [(self.text_w + pad, top, gw, height - top - pad),
-                      (self.text_w + 2 * pad + gw, top, gw, height - top - pad)]
-        self.vmax = max(float(np.max(np.abs(run.v_load))) if run.v_load.size else 0.0, 1e-6)
-        self.e_t = np.linspace(span[0], span[1], self.boxes[1][2])  # time of each energy-graph column [s]
-        self.e_cols = np.interp(self.e_t, run.col("t_s"), run.col("load_energy_J"))
-        self.e_max = max(float(self.e_cols.max()), 1e-12)
-        self.wind_max = max(float(np.max(np.abs(run.wind()))), 1e-9)
-        img = Image.new("RGB", (width, height), _BG)
-        draw = ImageDraw.Draw(img)
-        for x, y, w, h in self.boxes:
-            draw.rectangle([x - 1, y - 1, x + w, y + h], outline=_DIM)
-        e_top = _si(self.e_max, "J")
-        draw.text((self.boxes[1][0], 2), self._fit((f"energy 0..{e_top}", e_top), self.boxes[1][2]),
-                  font=self.font, fill=_DIM)
-        self.base = np.asarray(img).copy()
-        self.base[self.boxes[0][1] + self.boxes[0][3] // 2, self.boxes[0][0]:self.boxes[0][0] + gw] = _DIM
-
-    def draw(self, t: float, dt: float, state: dict[str, np.ndarray], slowmo: float) -> np.ndarray:
-        from PIL import Image, ImageDraw
-
-        panel = self.base.copy()
-        window = VOLTAGE_WINDOW_S / slowmo
-        self._voltage_graph(panel, t, window)
-        x, y, _, h = self.boxes[1]
-        n = int(np.searchsorted(self.e_t, t, side="right"))
-        _fill_columns(panel[y:y + h, x:x + n], h * (1 - self.e_cols[:n] / self.e_max), h, _C_ENERGY)
-        img = Image.fromarray(panel)
-        d = ImageDraw.Draw(img)
-        title = (f"voltage +/-{self.vmax:.2g} V, last {window:.2g} s", f"+/-{self.vmax:.2g} V, {window:.2g} s")
-        d.text((self.boxes[0][0], 2), self._fit(title, self.boxes[0][2]), font=self.font, fill=_DIM)
-        run, lh, x0 = self.run, self.fs + 3, max(4, panel.shape[1] // 100)
-        jumps = int(np.sum(run.jumps[:, layout.J_T0] <= t))
-        lines = [(f"t = {t:.3f} s", _FG),
-                 (f"load {run.voltage(t):+.3f} V", _C_VOLT),
-                 (f"power {_si(run.mean_power(t - dt, t), 'W')}", _C_VOLT),
-                 (f"energy {_si(float(state['load_energy_J']), 'J')}, jumps {jumps}", _C_ENERGY),
-                 (f"rotor {float(state['alphad_rad_s']):.0f} rad/s", _FG),
-                 (f"spring wind {np.degrees(float(state['wind_rad'])):.0f} deg", _FG)]
-        for i, (text, color) in enumerate(lines):
-            d.text((x0, 2 + i * lh), text, font=self.font, fill=color)
-        if slowmo > 1:
-            d.text((x0 + self.font.getlength(lines[0][0]) + self.fs, 2), f"slow x{slowmo:g}", font=self.font,
-                   fill=_C_SLOW)
-        self._gauges(d, x0, 2 + len(lines) * lh, lh, state)
-        return np.asarray(img)
-
-    def _fit(self, options: tuple[str, ...], width: int) -> str:
-        """The first of ``options`` that fits ``width`` [px] in the panel font (else the last)."""
-        return next((o for o in options if self.font.getlength(o) <= width), options[-1])
-
-    def _voltage_graph(self, panel: np.ndarray, t: float, window: float) -> None:
-        """Min-max envelope of the load voltage per pixel column over the last ``window`` [s]."""
-        x, y, w, h = self.boxes[0]
-        edges = np.searchsorted(self.run.t_v, t - window * (1 - np.arange(w + 1) / w))
-        seg = self.run.v_load[edges[0]:edges[-1]]
-        full = edges[1:] > edges[:-1]
-        if not seg.size:
-            return
-        idx = np.minimum(edges[:-1] - edges[0], seg.size - 1)
-        rows = (h - 1) * (0.5 - np.stack([np.maximum.reduceat(seg, idx), np.minimum.reduceat(seg, idx)])
-                          / (2 * self.vmax))
-        rr = np.arange(h)[:, None]
-        mask = (rr >= np.floor(rows[0])) & (rr <= np.ceil(rows[1])) & full[None, :]
-        panel[y:y + h, x:x + w][mask] = _C_VOLT
-
-    def _gauges(self, d: Any, x0: int, y0: int, lh: int, state: dict[str, np.ndarray]) -> None:
-        """Rectifier state (- ratchet / free / + ratchet) and a bar of the spring wind."""
-        edge, bw = int(state["edge"]), (self.text_w - x0) // 3 - 4
-        for i, (label, e, color) in enumerate(((("- ratchet", "-"), -1, _C_MINUS), (("free", ""), 0, _C_FREE),
-                                                (("+ ratchet", "+"), 1, _C_PLUS))):
-            bx, label = x0 + i * (bw + 4), self._fit(label, bw - 4)
-            d.rectangle([bx, y0, bx + bw, y0 + lh - 2], fill=color if e == edge else _BG, outline=color)
-            d.text((bx + 3, y0), label, font=self.font, fill=_BG if e == edge else _DIM)
-        y1, full_w = y0 + lh + 2, self.text_w - x0 - 4
-        frac = min(1.0, abs(float(state["wind_rad"])) / self.wind_max)
-        d.rectangle([x0, y1, x0 + full_w, y1 + lh // 2], outline=_DIM)
-        d.rectangle([x0, y1, x0 + int(frac * full_w), y1 + lh // 2], fill=_C_MINUS)
 
 
-def _fill_columns(region: np.ndarray, top: np.ndarray, h: int, color: tuple[int, int, int]) -> None:
-    """Fill each column of ``region`` from row ``top`` down to the bottom."""
-    if top.size:
-        region[np.arange(h)[:, None] >= top[None, :]] = color
 
 
 @dataclass(frozen=True)

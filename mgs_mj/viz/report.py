@@ -58,7 +58,7 @@ def write_report(run_dir: str | Path) -> Path:
 
 def _run_body(path: Path) -> str:
     from mgs_mj.io.runs import load_run
-    from mgs_mj.viz.render import RunTrace
+    from mgs_mj.viz.trace import RunTrace
 
     rec, summary = load_run(path)
     run = RunTrace.load(path) if (path / "trace.npz").exists() else None

@@ -28,9 +28,8 @@
       <joint name="weight_hinge" type="hinge" axis="0 0 1" damping="1.5e-6" frictionloss="7.5e-5"
              solreffriction="0.0001 1" solimpfriction="0.9999 0.9999 0.001"/>
       <inertial pos="0.0066 0 0" mass="0.004" diaginertia="1.3e-7 1.3e-7 2.6e-7"/>
-      <geom name="weight_hub" class="visual" type="cylinder" size="0.0025 0.0012" material="steel"/>
-      <geom name="weight_arm" class="visual" type="box" pos="0.0065 0 0" size="0.0065 0.0012 0.0008" material="brass"/>
-      <geom name="weight_sector" class="visual" type="cylinder" pos="0.0115 0 0" size="0.0045 0.0012" material="brass"/>
+      <geom name="weight_hub" class="visual" type="cylinder" size="0.0025 0.0014" material="steel"/>
+      <geom name="weight_sector" class="visual" type="mesh" mesh="weight_sector" material="weight"/>
     </body>
 
     <!-- Spring barrel: display of the rectifier-side spring end beta (rad). -->

@@ -8,9 +8,15 @@
     <material name="steel" rgba=".45 .47 .50 1" specular=".5"/>
     <material name="case" rgba=".20 .22 .26 .35"/>
     <material name="brass" rgba=".85 .65 .25 1" specular=".7" shininess=".7"/>
+    <!-- The oscillating weight is a half disc (a sector) of brass/tungsten; drawn translucent so
+         the spring barrel and rotor behind it stay visible. -->
+    <material name="weight" rgba=".85 .65 .25 .55" specular=".7" shininess=".7"/>
     <material name="magnet" rgba=".75 .15 .15 1"/>
     <material name="magnet_mark" rgba=".95 .95 .95 1"/>
     <material name="spring" rgba=".25 .55 .85 1"/>
+    <!-- Half disc of radius 15.5 mm, 2.4 mm thick, centred on the weight's axis and opening
+         towards +x: its centroid 4 R / (3 pi) = 6.6 mm out is the eccentricity L of Table I. -->
+    <mesh name="weight_sector" vertex="0.00000 -0.01550 -0.0012  0.00000 -0.01550 0.0012  0.00269 -0.01526 -0.0012  0.00269 -0.01526 0.0012  0.00530 -0.01457 -0.0012  0.00530 -0.01457 0.0012  0.00775 -0.01342 -0.0012  0.00775 -0.01342 0.0012  0.00996 -0.01187 -0.0012  0.00996 -0.01187 0.0012  0.01187 -0.00996 -0.0012  0.01187 -0.00996 0.0012  0.01342 -0.00775 -0.0012  0.01342 -0.00775 0.0012  0.01457 -0.00530 -0.0012  0.01457 -0.00530 0.0012  0.01526 -0.00269 -0.0012  0.01526 -0.00269 0.0012  0.01550 0.00000 -0.0012  0.01550 0.00000 0.0012  0.01526 0.00269 -0.0012  0.01526 0.00269 0.0012  0.01457 0.00530 -0.0012  0.01457 0.00530 0.0012  0.01342 0.00775 -0.0012  0.01342 0.00775 0.0012  0.01187 0.00996 -0.0012  0.01187 0.00996 0.0012  0.00996 0.01187 -0.0012  0.00996 0.01187 0.0012  0.00775 0.01342 -0.0012  0.00775 0.01342 0.0012  0.00530 0.01457 -0.0012  0.00530 0.01457 0.0012  0.00269 0.01526 -0.0012  0.00269 0.01526 0.0012  0.00000 0.01550 -0.0012  0.00000 0.01550 0.0012"/>
   </asset>
   <default>
     <default class="visual">

@@ -64,3 +64,13 @@ def test_housing_frame_is_the_papers():
     R = d.body("housing").xmat.reshape(3, 3)
     np.testing.assert_allclose(R[:, 2], m.joint(mdl.ARM_JOINT).axis, atol=1e-12)
     np.testing.assert_allclose(R[:, 1], [0, 0, 1], atol=1e-12)
+
+
+@pytest.mark.parametrize("arm_m", [0.3, 0.5, 0.7])
+def test_the_closeup_camera_rides_with_the_housing_on_any_arm(arm_m):
+    m = mdl.load_model("benchtop", Params.nominal().replace(arm_length_m=arm_m), 5e-4)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    housing = d.xpos[m.body("housing").id]
+    assert np.linalg.norm(d.cam_xpos[m.camera("closeup").id] - housing) == pytest.approx(0.09 - 0.012, abs=1e-9)
+    assert np.linalg.norm(housing - d.xpos[m.body("arm").id]) == pytest.approx(np.hypot(arm_m, 0.012), abs=1e-9)

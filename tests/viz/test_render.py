@@ -18,7 +18,8 @@ from mgs_mj.motion.excitation import BenchExcitation, ImuTable
 from mgs_mj.physics import layout
 from mgs_mj.sim.model import load_model
 from mgs_mj.sim.simulate import run
-from mgs_mj.viz.render import RenderUnavailable, RunRenderer, RunTrace, frame_times, render_run_video, slowmo_windows
+from mgs_mj.viz.render import RenderUnavailable, RunRenderer, frame_times, render_run_video, slowmo_windows
+from mgs_mj.viz.trace import RunTrace
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -89,12 +90,18 @@ def test_weight_moves_in_closeup_where_physics_puts_it(bench):
             d.qpos[m.joint(joint).qposadr[0]] = s[key]
         mujoco.mj_forward(m, d)
         centre, scale = _project(m, d, cam, d.xpos[m.body("housing").id], w, h)
-        sector, _ = _project(m, d, cam, d.geom_xpos[m.geom("weight_sector").id], w, h)
-        near |= (xx - sector[0]) ** 2 + (yy - sector[1]) ** 2 <= (0.0065 * scale) ** 2
+        # the weight is a half disc of radius R about its axis, opening towards its CoM
+        hub, _ = _project(m, d, cam, d.xpos[m.body("weight").id], w, h)
+        com, _ = _project(m, d, cam, d.xipos[m.body("weight").id], w, h)
+        radius = 3 * np.pi * 0.0066 / 4  # the half disc whose centroid is Table I's L = 6.6 mm [m]
+        dx, dy = xx - hub[0], yy - hub[1]
+        ahead = dx * (com[0] - hub[0]) + dy * (com[1] - hub[1])  # > 0 on the CoM's side of the hub
+        near |= (dx**2 + dy**2 <= (1.1 * radius * scale) ** 2) & (ahead >= -0.1 * radius * scale
+                                                                 * np.hypot(*np.subtract(com, hub)))
     housing = (xx - centre[0]) ** 2 + (yy - centre[1]) ** 2 <= (m.geom("case").size[0] * scale) ** 2
     assert diff[housing].sum() > 0.98 * diff.sum(), "the image changed outside the housing"
     assert diff[near].sum() > 0.6 * diff.sum(), "the change is not where the weight moved"
-    assert near.sum() < 0.4 * housing.sum()
+    assert near.sum() < 0.8 * housing.sum()
 
 
 def test_closeup_shows_spring_barrel_and_rotor_angles(bench):
@@ -201,7 +208,7 @@ def test_wrist_scene_turns_with_base_yaw(tmp_path):
     "import sys; from mgs_mj.cli import main; sys.exit(main(['render', RUN, '--out', OUT, '--end', '0.3', "
     "'--width', '160', '--height', '120', '--quiet']))",
     # mujoco imported before any MUJOCO_GL is set: the renderer must still find the headless backend
-    "import mujoco; from mgs_mj.viz.render import RunRenderer, RunTrace\n"
+    "import mujoco; from mgs_mj.viz.render import RunRenderer; from mgs_mj.viz.trace import RunTrace\n"
     "with RunRenderer(RunTrace.load(RUN), 160, 120) as r: assert r.frame(0.5, 0.03).std() > 5",
 ])
 def test_rendering_process_exits_with_empty_stderr(bench_dir, tmp_path, code):

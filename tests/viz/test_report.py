@@ -19,8 +19,8 @@ from mgs_mj.io.runs import write_run
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.physics import layout
 from mgs_mj.sim.simulate import run
-from mgs_mj.viz.render import RunTrace
 from mgs_mj.viz.report import STILL_SIZE, still_times, write_report
+from mgs_mj.viz.trace import RunTrace
 
 CHROMIUM = Path("/usr/bin/chromium")
 PNG_URI = "data:image/png;base64,"
