@@ -68,3 +68,11 @@ def test_a_redirected_run_reports_progress_while_it_runs(tmp_path):
     lines = [line for line in p.stderr.splitlines() if line.startswith("bench [")]
     assert len(lines) >= 2 and lines[-1].split("]")[1].strip().startswith("100.0%")
     assert "\r" not in p.stderr  # plain lines, not a redrawn bar, when stderr is a file
+
+
+def test_help_shows_the_defaults_people_ask_for():
+    bench = _cli("bench", "--help").stdout
+    assert "default runs/" in bench and "--force" in bench
+    sweep = _cli("sweep", "--help").stdout
+    assert "comma-separated (1.1)" in sweep and "comma-separated (25)" in sweep
+    assert "simulated time [s] (40)" in _cli("bench-speed", "--help").stdout
