@@ -71,8 +71,11 @@ def test_a_redirected_run_reports_progress_while_it_runs(tmp_path):
 
 
 def test_help_shows_the_defaults_people_ask_for():
-    bench = _cli("bench", "--help").stdout
+    def text(*args):
+        return " ".join(_cli(*args, "--help").stdout.split())  # argparse wraps lines
+
+    bench = text("bench")
     assert "default runs/" in bench and "--force" in bench
-    sweep = _cli("sweep", "--help").stdout
+    sweep = text("sweep")
     assert "comma-separated (1.1)" in sweep and "comma-separated (25)" in sweep
-    assert "simulated time [s] (40)" in _cli("bench-speed", "--help").stdout
+    assert "simulated time [s] (40)" in text("bench-speed")
