@@ -46,8 +46,8 @@ def time_series(rec: Any, run: Any, params: Params | None) -> Any:
     ax_v.set_ylabel("load voltage [V]")
     ax_p.plot(tc, p * 1e3, color="C5")
     ax_p.set_ylabel(f"power [mW]\n(mean per {(tc[1] - tc[0]) * 1e3 if tc.size > 1 else 0:.3g} ms)")
-    energy = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] ** 2 + v[:-1] ** 2) * np.diff(t))]) / rec.load_ohm
-    ax_e.plot(t, energy * 1e6, color="C2")
+    bin_s = (t[-1] - t[0]) / tc.size if tc.size else 0.0
+    ax_e.plot(tc, np.cumsum(p) * bin_s * 1e6, color="C2")  # from the bins: flat memory on hour-long runs
     ax_e.set_ylabel("energy to load [uJ]")
     ax_e.set_xlabel("time [s]")
     for ax in axes:
@@ -60,7 +60,7 @@ def _binned(t: np.ndarray, v: np.ndarray, load_ohm: float) -> tuple[np.ndarray, 
     n = max(1, min(PLOT_BINS, v.size))
     k = v.size // n
     vv, tt = v[:n * k].reshape(n, k), t[:n * k].reshape(n, k)
-    return tt.mean(axis=1), vv.min(axis=1), vv.max(axis=1), (vv * vv).mean(axis=1) / load_ohm
+    return tt.mean(axis=1), vv.min(axis=1), vv.max(axis=1), np.einsum("ij,ij->i", vv, vv) / k / load_ohm
 
 
 def jump_energies(jumps: np.ndarray) -> Any:
