@@ -9,7 +9,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "mgs_mj"
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
-LAYERS = ("params", "progress", "physics", "motion", "sim", "io", "studies", "control", "diagnose", "viz", "cli")
+LAYERS = ("params", "progress", "physics", "motion", "sim", "io", "studies", "control", "diagnose", "viz", "design",
+          "cli")
 """The package's layers, in order: each may import only from layers before it (README, Layout)."""
 
 

@@ -19,7 +19,8 @@ from mgs_mj.progress import Progress
 
 EXIT_USAGE = 2
 
-SUBCOMMAND_MODULES = ("mgs_mj.cli.sweep", "mgs_mj.viz.render", "mgs_mj.viz.report", "mgs_mj.diagnose.cli")
+SUBCOMMAND_MODULES = ("mgs_mj.cli.sweep", "mgs_mj.viz.render", "mgs_mj.viz.report", "mgs_mj.diagnose.cli",
+                      "mgs_mj.cli.optimise")
 """Modules that add sub-commands: each has ``add_cli(subparsers)``, which adds its
 parsers with ``set_defaults(func=handler)``; ``handler(args) -> int``. They keep
 heavy imports inside their handlers so ``mgs-mj --help`` stays fast."""
@@ -99,7 +100,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _terminated)  # clean up (scratch, temporaries) as on Ctrl-C
     try:
         return args.func(args)
-    except (ParamsError, RecordingError, FileNotFoundError, ValueError) as exc:
+    except (ParamsError, RecordingError, FileNotFoundError, ValueError) as exc:  # incl. MixError, DesignError
         print(f"mgs-mj: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -67,13 +67,13 @@ def _run_body(path: Path) -> str:
     parts = [f"<h1>mgs-mj run: {html.escape(path.name)}</h1>", f"<p>{html.escape(rec.label)}</p>"]
     parts += ["<h2>Summary</h2>", _summary_table(summary, bound) if summary else
               '<p class="note">No summary.json in this directory.</p>']
-    parts += ["<h2>Time series</h2>", _figure(time_series(rec, run, params), "Drive, weight, the spring's "
+    parts += ["<h2>Time series</h2>", figure_html(time_series(rec, run, params), "Drive, weight, the spring's "
                                               "stored energy and the load over the run; dotted lines mark the "
                                               "start of each spring jump.")]
     if run is not None:
         parts += _jump_section(run, params)
     if summary and summary.get("energy_audit"):
-        parts += ["<h2>Energy audit</h2>", _figure(audit_bar(summary["energy_audit"]),
+        parts += ["<h2>Energy audit</h2>", figure_html(audit_bar(summary["energy_audit"]),
                                                    "Where the work done on the weight went.")]
     parts += ["<h2>Stills</h2>", _stills(run) if run is not None else
               '<p class="note">No trace.npz: stills need a simulated run.</p>']
@@ -99,7 +99,7 @@ def _bound(rec: Any, params: Params, summary: dict[str, Any]) -> Any:
 
 
 def _jump_section(run: Any, params: Params | None) -> list[str]:
-    parts = ["<h2>Spring jumps</h2>", _figure(jump_energies(run.jumps), "Energy each jump delivered to the load, "
+    parts = ["<h2>Spring jumps</h2>", figure_html(jump_energies(run.jumps), "Energy each jump delivered to the load, "
                                               "against its start time, and their histogram.")]
     released = eff = None
     if params is not None and run.jumps.shape[0]:
@@ -113,7 +113,7 @@ def _jump_section(run: Any, params: Params | None) -> list[str]:
                      f"weight winding it while it unwinds). The rest went to the coil, the rotor's losses "
                      f"and the detent.</p>" if ok.any() else "")
     if run.jumps.shape[0]:
-        parts.append(_figure(pulse_zoom(run), "One pulse (the jump of median energy) on a millisecond axis: "
+        parts.append(figure_html(pulse_zoom(run), "One pulse (the jump of median energy) on a millisecond axis: "
                                               "load voltage and rotor speed."))
     parts.append(jump_table(run.jumps, released, eff))
     return parts
@@ -225,7 +225,7 @@ def _sort_key(cell: str) -> tuple[int, float, str]:
 
 # ---- images -------------------------------------------------------------------------------
 
-def _figure(fig: Any, caption: str) -> str:
+def figure_html(fig: Any, caption: str) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     uri = "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
