@@ -103,3 +103,15 @@ def test_a_mix_file_that_is_missing_or_too_long_a_day_is_refused(tmp_path):
     long.write_text(json.dumps({"activities": [{"name": "a", "hours": 30, "source": "none"}]}))
     p = _cli("--mix", str(long))
     assert p.returncode == 2 and "hours" in p.stderr
+
+
+def test_two_objectives_give_a_pareto_front_of_energy_against_mass(tmp_path):
+    res = optimise(Mix.from_dict(JOG), parse_vars("radius_scale,load_ohm"), tmp_path, trials=8, seed=1, subjects=2,
+                   holdout=2, objectives=("energy", "mass"))
+    front = [(p["mass_g"], p["energy_J"]) for p in res.pareto]
+    assert len(front) >= 2
+    for (m1, e1), (m2, e2) in zip(front, front[1:], strict=False):  # sorted by energy: heavier harvests more
+        assert e1 > e2 and m1 > m2
+    tried = [h["values"] for h in res.history]
+    for m, e in front:  # nothing tried beats a front member on both counts
+        assert not any(te > e and tm < m for te, tm in tried)
