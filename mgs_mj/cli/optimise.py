@@ -21,6 +21,7 @@ def add_cli(sub: Any) -> None:
     p.add_argument("--holdout", type=int, default=5, help="held-out subjects of the check (5)")
     p.add_argument("--seed", type=int, default=0, help="sampler and subject seed (0)")
     p.add_argument("--workers", type=int, default=1, help="simulation processes (1)")
+    p.add_argument("--cluster", help="Dask scheduler address tcp://HOST:PORT (the search's runs go there)")
     p.add_argument("--params", type=Path, help="JSON file overriding the base design's parameters")
     p.add_argument("--damping", choices=("hybrid", "viscous"), default="hybrid", help="weight damping set (hybrid)")
     p.add_argument("--out", type=Path, default=Path("out/optimise"), help="output directory (out/optimise)")
@@ -46,7 +47,8 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
     bar = Progress("optimise", args.trials, "trials", enabled=not args.quiet)
     outcome = optimise(mix, variables, args.out, base=base, trials=args.trials, seed=args.seed,
                        subjects=args.subjects, holdout=args.holdout, workers=args.workers,
-                       objectives=[x.strip() for x in args.objectives.split(",")], progress=bar.step)
+                       objectives=[x.strip() for x in args.objectives.split(",")], progress=bar.step,
+                       cluster=args.cluster)
     bar.done()
     page = write_report(outcome, args.out)
     from mgs_mj.design.report import to_json

@@ -53,17 +53,22 @@ class Activity:
     files: tuple[Path, ...] = ()
     duration_s: float = DEFAULT_DURATION_S
 
-    def tables(self, subjects: int, seed: int) -> list[ImuTable]:
+    def tables(self, subjects: int, seed: int, held_out: bool = False) -> list[ImuTable]:
         """The housing tables of ``subjects`` subjects (synthetic: subject i with ``seed``;
-        real data: the same clips for every subject, so one entry per clip)."""
+        real data: the same clips for every subject, so one entry per clip). Real clips are
+        split in two: the first half for the search, the second (``held_out``) for the check
+        on unseen motion (a single clip serves both)."""
         if self.source == "synthetic":
             return [human.treadmill(self.task, s, self.location, self.duration_s, seed)[1].named(f"{self.name} s{s}")
                     for s in range(subjects)]
         if self.source == "dataset":
-            return [t.named(label) for label, t in human.task_tables(self.task, self.location)]
-        if self.source == "imu":
-            return [_read_table(f).named(f.name) for f in self.files]
-        return []
+            clips = [t.named(label) for label, t in human.task_tables(self.task, self.location)]
+        elif self.source == "imu":
+            clips = [_read_table(f).named(f.name) for f in self.files]
+        else:
+            return []
+        half = len(clips) // 2
+        return clips if half == 0 else (clips[half:] if held_out else clips[:half])
 
     @property
     def per_subject(self) -> bool:

@@ -64,14 +64,16 @@ def _bound_power(job: tuple[ImuTable, Params, float]) -> float:
 
 class Evaluator:
     """Evaluates designs on a mix for a set of subjects (``seed`` picks them), with a
-    run cache in ``cache_dir`` and ``workers`` processes."""
+    run cache in ``cache_dir`` and ``workers`` processes (or a Dask ``cluster`` address);
+    ``held_out`` takes the held-out half of real clips (see :meth:`Activity.tables`)."""
 
-    def __init__(self, mix: Mix, base: Params, subjects: int, seed: int, cache_dir: Path, workers: int = 1):
-        self.mix, self.base, self.subjects, self.seed = mix, base, subjects, seed
-        self.tables = {a.name: a.tables(subjects, seed) for a in mix.activities}
+    def __init__(self, mix: Mix, base: Params, subjects: int, seed: int, cache_dir: Path, workers: int = 1,
+                 cluster: str | None = None, held_out: bool = False):
+        self.mix, self.base, self.subjects, self.seed, self.held_out = mix, base, subjects, seed, held_out
+        self.tables = {a.name: a.tables(subjects, seed, held_out) for a in mix.activities}
         self.cache_path = Path(cache_dir) / "runs.jsonl"
         self.cache = _load_cache(self.cache_path)
-        self.workers, self.n_runs = workers, 0
+        self.workers, self.cluster, self.n_runs = workers, cluster, 0
         self._pool = None
 
     def close(self) -> None:
@@ -81,10 +83,10 @@ class Evaluator:
             self._pool = None
 
     def _map(self, fn, jobs: list) -> list[float]:
-        if self.workers <= 1 or len(jobs) <= 1:
+        if (self.workers <= 1 and self.cluster is None) or len(jobs) <= 1:
             return [fn(j) for j in jobs]
         if self._pool is None:
-            self._pool = open_executor(self.workers)
+            self._pool = open_executor(self.workers, self.cluster)
         return list(self._pool[0].map(fn, jobs))
 
     def _keys(self, kind: str, params: Params, load: float) -> dict[tuple[str, int], str]:

@@ -12,7 +12,8 @@ two (energy and weight mass: a Pareto front) with the same sampler, and it runs 
 library's process; pymoo would give the Pareto front too, but no resumable storage.
 
 After the search: the best design and the nominal one are re-evaluated on held-out
-subjects (other seeds) with the gain's standard error, the objective's sensitivity to
+subjects (other seeds; for real clips, the half the search did not use) with the gain's
+standard error, the objective's sensitivity to
 each variable at the optimum is measured by central differences, and both designs are
 set against the generalized-harvester bound of the same weight on the same mix.
 """
@@ -162,7 +163,8 @@ def held_out(ev: Evaluator, nominal: dict[str, float], best: dict[str, float]) -
 
 def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, base: Params | None = None,
              trials: int = 40, seed: int = 0, subjects: int = 5, holdout: int = 5, workers: int = 1,
-             objectives: Sequence[str] = ("energy",), progress: Callable[[], None] | None = None) -> Outcome:
+             objectives: Sequence[str] = ("energy",), progress: Callable[[], None] | None = None,
+             cluster: str | None = None) -> Outcome:
     """Search ``variables`` for the most energy per day over ``mix`` (see the module doc).
 
     Args:
@@ -170,6 +172,7 @@ def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, ba
         seed: the sampler's seed and the subjects' (held-out subjects use seed + 1000).
         subjects, holdout: subjects of the search and of the held-out check.
         objectives: ("energy",) or ("energy", "mass") for a Pareto front with the weight's mass.
+        workers, cluster: local simulation processes, or a Dask scheduler address for the search's runs.
     """
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
@@ -182,7 +185,7 @@ def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, ba
                  "variables": [[v.name, v.low, v.high] for v in variables], "subjects": subjects, "seed": seed,
                  "objectives": list(objectives), "base": base.as_dict()}
     study = _study(out_dir, objectives, seed, len(variables), signature)
-    ev = Evaluator(mix, base, subjects, seed, out_dir, workers)
+    ev = Evaluator(mix, base, subjects, seed, out_dir, workers, cluster)
     try:
         search(study, ev, variables, objectives, trials, progress, seed)
         return _conclude(study, ev, mix, variables, objectives, base, out_dir, holdout, workers, t0)
@@ -200,7 +203,7 @@ def _conclude(study, ev: Evaluator, mix: Mix, variables: Sequence[Variable], obj
     pareto = [{"trial": t.number, "design": dict(t.params), "energy_J": t.values[0],
                "mass_g": t.values[1] if len(t.values) > 1 else build(base, dict(t.params))[0].m_kg * 1e3}
               for t in front]
-    hold = Evaluator(mix, base, holdout, ev.seed + HOLDOUT_SEED_OFFSET, out_dir, workers)
+    hold = Evaluator(mix, base, holdout, ev.seed + HOLDOUT_SEED_OFFSET, out_dir, workers, held_out=True)
     try:
         held = held_out(hold, nominal, best_design)
     finally:
