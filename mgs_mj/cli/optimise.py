@@ -22,6 +22,8 @@ def add_cli(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="sampler and subject seed (0)")
     p.add_argument("--workers", type=int, default=1, help="simulation processes (1)")
     p.add_argument("--cluster", help="Dask scheduler address tcp://HOST:PORT (the search's runs go there)")
+    p.add_argument("--mppt", action="store_true",
+                   help="the load is the MPPT controller (perturb and observe from 550 ohm), not a fixed resistance")
     p.add_argument("--params", type=Path, help="JSON file overriding the base design's parameters")
     p.add_argument("--damping", choices=("hybrid", "viscous"), default="hybrid", help="weight damping set (hybrid)")
     p.add_argument("--out", type=Path, default=Path("out/optimise"), help="output directory (out/optimise)")
@@ -42,13 +44,16 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
             raise ValueError(f"--{name} must be >= {2 if name in ('subjects', 'holdout') else 1}, "
                              f"got {getattr(args, name)}")
     mix = Mix.from_file(args.mix)
-    variables = parse_vars(args.vars)
+    spec = args.vars
+    if args.mppt and spec == DEFAULT_VARS:  # the controller sets the load
+        spec = ",".join(v for v in DEFAULT_VARS.split(",") if v != "load_ohm")
+    variables = parse_vars(spec)
     base = Params.from_file(args.params, damping=args.damping) if args.params else Params.nominal(args.damping)
     bar = Progress("optimise", args.trials, "trials", enabled=not args.quiet)
     outcome = optimise(mix, variables, args.out, base=base, trials=args.trials, seed=args.seed,
                        subjects=args.subjects, holdout=args.holdout, workers=args.workers,
                        objectives=[x.strip() for x in args.objectives.split(",")], progress=bar.step,
-                       cluster=args.cluster)
+                       cluster=args.cluster, mppt=args.mppt)
     bar.done()
     page = write_report(outcome, args.out)
     from mgs_mj.design.report import to_json

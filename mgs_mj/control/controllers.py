@@ -68,12 +68,11 @@ def steady_rms(out: dict[str, np.ndarray], drive: SinusoidDrive) -> float:
     return float(np.sqrt(np.mean(tracking_error(out, drive)[sel] ** 2)))
 
 
-class PerturbObserveLoad:
-    """Policy ``time_step -> [arm_target, load_ohm]``: the drive's target, and a load
-    found by perturb and observe on the harvest rate between jump ends.
+class PerturbObserve:
+    """Maximum power point tracking of the load by perturb and observe on the harvest
+    rate between jump ends; ``update(t, energy, jumps)`` gives the load to hold next.
 
     Args:
-        drive: the arm's drive (a :class:`SinusoidDrive`; gives the target and the clock).
         start_ohm: load until the first measurement [ohm].
         step: first perturbation, in ln(ohm) (0.3: x1.35).
         min_step: smallest perturbation, ln(ohm).
@@ -84,44 +83,58 @@ class PerturbObserveLoad:
         log: one row per measurement: (time s, load ohm, harvest rate W).
     """
 
-    def __init__(self, drive: SinusoidDrive, start_ohm: float = 1200.0, step: float = 0.3, min_step: float = 0.05,
-                 shrink: float = 0.6, window_jumps: int = 2, bounds_ohm: tuple[float, float] = (100.0, 20_000.0)):
-        self.drive, self.start_ohm = drive, start_ohm
+    def __init__(self, start_ohm: float = 1200.0, step: float = 0.3, min_step: float = 0.05, shrink: float = 0.6,
+                 window_jumps: int = 2, bounds_ohm: tuple[float, float] = (100.0, 20_000.0)):
+        self.start_ohm = start_ohm
         self.step0, self.min_step, self.shrink, self.window = step, min_step, shrink, window_jumps
         self.lo, self.hi = (math.log(b) for b in bounds_ohm)
-        self.log: list[tuple[float, float, float]] = []
+        self.restart()
 
-    def _restart(self) -> None:
+    def restart(self) -> None:
+        """Back to the start load, nothing measured."""
         self.ln_r, self.step, self.direction = math.log(self.start_ohm), self.step0, 1.0
         self.jumps, self.mark, self.p_prev = 0, None, None
-        self.log = []
+        self.log: list[tuple[float, float, float]] = []
 
     @property
     def load_ohm(self) -> float:
         """The load it is holding [ohm]."""
         return math.exp(self.ln_r)
 
-    def __call__(self, time_step) -> np.ndarray:
-        if time_step.first():
-            self._restart()
-        target = self.drive.target(time_step)
-        t = self.drive.now
-        n = int(time_step.observation["jumps"][0])
-        if n > self.jumps:
-            self.jumps = n
-            e = float(time_step.observation["harvested_energy"][0])
+    def update(self, t: float, energy_J: float, jumps: int) -> float:
+        """After time ``t`` [s] with ``energy_J`` harvested and ``jumps`` completed: the load [ohm]."""
+        if jumps > self.jumps:
+            self.jumps = jumps
             if self.mark is None:  # the first jump ends the start-up wind; measure from here
-                self.mark = (t, e, n)
-            elif n - self.mark[2] >= self.window:
-                rate = (e - self.mark[1]) / (t - self.mark[0])
+                self.mark = (t, energy_J, jumps)
+            elif jumps - self.mark[2] >= self.window:
+                rate = (energy_J - self.mark[1]) / (t - self.mark[0])
                 self.log.append((t, self.load_ohm, rate))
                 if self.p_prev is not None and rate < self.p_prev:
                     self.direction = -self.direction
                     self.step = max(self.min_step, self.step * self.shrink)
                 self.p_prev = rate
                 self.ln_r = min(max(self.ln_r + self.direction * self.step, self.lo), self.hi)
-                self.mark = (t, e, n)
-        return np.array([target, self.load_ohm])
+                self.mark = (t, energy_J, jumps)
+        return self.load_ohm
+
+
+class PerturbObserveLoad(PerturbObserve):
+    """Policy ``time_step -> [arm_target, load_ohm]`` for the environment: the drive's
+    target, and the load of :class:`PerturbObserve` (same arguments, plus ``drive``, a
+    :class:`SinusoidDrive` giving the target and the clock)."""
+
+    def __init__(self, drive: SinusoidDrive, start_ohm: float = 1200.0, **kw: float):
+        self.drive = drive
+        super().__init__(start_ohm, **kw)
+
+    def __call__(self, time_step) -> np.ndarray:
+        if time_step.first():
+            self.restart()
+        target = self.drive.target(time_step)
+        obs = time_step.observation
+        load = self.update(self.drive.now, float(obs["harvested_energy"][0]), int(obs["jumps"][0]))
+        return np.array([target, load])
 
 
 def rewound(params: Params) -> Params:

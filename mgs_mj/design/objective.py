@@ -46,12 +46,15 @@ class DayEnergy:
         return float(np.std(self.per_subject_J, ddof=1)) if self.per_subject_J.size > 1 else 0.0
 
 
-def _run_power(job: tuple[ImuTable, Params, float, float]) -> float:
-    """Mean load power of one IMU run [W] (a worker's job)."""
+def _run_power(job: tuple[ImuTable, Params, float, float, bool]) -> float:
+    """Mean load power of one IMU run [W] (a worker's job); with ``mppt`` the load is the
+    perturb-and-observe controller starting from ``load``."""
+    from mgs_mj.control.controllers import PerturbObserve
     from mgs_mj.sim.simulate import run
 
-    table, params, load, duration = job
-    return run(table, params, load, min(duration, table.span_s)).mean_power_W
+    table, params, load, duration, mppt = job
+    control = PerturbObserve(load).update if mppt else None
+    return run(table, params, load, min(duration, table.span_s), load_control=control).mean_power_W
 
 
 def _bound_power(job: tuple[ImuTable, Params, float]) -> float:
@@ -65,11 +68,13 @@ def _bound_power(job: tuple[ImuTable, Params, float]) -> float:
 class Evaluator:
     """Evaluates designs on a mix for a set of subjects (``seed`` picks them), with a
     run cache in ``cache_dir`` and ``workers`` processes (or a Dask ``cluster`` address);
-    ``held_out`` takes the held-out half of real clips (see :meth:`Activity.tables`)."""
+    ``held_out`` takes the held-out half of real clips (see :meth:`Activity.tables`);
+    ``mppt``: the load is the MPPT controller of :mod:`mgs_mj.control.controllers`, not fixed."""
 
     def __init__(self, mix: Mix, base: Params, subjects: int, seed: int, cache_dir: Path, workers: int = 1,
-                 cluster: str | None = None, held_out: bool = False):
+                 cluster: str | None = None, held_out: bool = False, mppt: bool = False):
         self.mix, self.base, self.subjects, self.seed, self.held_out = mix, base, subjects, seed, held_out
+        self.mppt = mppt
         self.tables = {a.name: a.tables(subjects, seed, held_out) for a in mix.activities}
         self.cache_path = Path(cache_dir) / "runs.jsonl"
         self.cache = _load_cache(self.cache_path)
@@ -99,12 +104,13 @@ class Evaluator:
 
     def powers(self, params: Params, load: float, kind: str = "run") -> dict[tuple[str, int], float]:
         """Mean power [W] of every (activity, table index): testbench runs, or the bound."""
+        kind = "run-mppt" if kind == "run" and self.mppt else kind
         keys = self._keys(kind, params, load)
         todo = [k for k, h in keys.items() if h not in self.cache]
         if todo:
             dur = {a.name: a.duration_s for a in self.mix.activities}
-            if kind == "run":
-                jobs = [(self.tables[a][i], params, load, dur[a]) for a, i in todo]
+            if kind != "bound":
+                jobs = [(self.tables[a][i], params, load, dur[a], self.mppt) for a, i in todo]
                 values = self._map(_run_power, jobs)
             else:
                 values = self._map(_bound_power, [(self.tables[a][i], params, dur[a]) for a, i in todo])

@@ -164,7 +164,7 @@ def held_out(ev: Evaluator, nominal: dict[str, float], best: dict[str, float]) -
 def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, base: Params | None = None,
              trials: int = 40, seed: int = 0, subjects: int = 5, holdout: int = 5, workers: int = 1,
              objectives: Sequence[str] = ("energy",), progress: Callable[[], None] | None = None,
-             cluster: str | None = None) -> Outcome:
+             cluster: str | None = None, mppt: bool = False) -> Outcome:
     """Search ``variables`` for the most energy per day over ``mix`` (see the module doc).
 
     Args:
@@ -173,6 +173,7 @@ def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, ba
         subjects, holdout: subjects of the search and of the held-out check.
         objectives: ("energy",) or ("energy", "mass") for a Pareto front with the weight's mass.
         workers, cluster: local simulation processes, or a Dask scheduler address for the search's runs.
+        mppt: the load is the MPPT controller (perturb and observe, from 550 ohm), not a fixed resistance.
     """
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
@@ -181,11 +182,13 @@ def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, ba
     objectives = tuple(objectives)
     if objectives not in (("energy",), ("energy", "mass")):
         raise DesignError(f"objectives must be energy or energy,mass, got {','.join(objectives)}")
+    if mppt and any(v.name == "load_ohm" for v in variables):
+        raise DesignError("load_ohm cannot be a design variable when the MPPT controller sets the load")
     signature = {"mix": json.dumps([dataclasses.asdict(a) for a in mix.activities], default=str),
                  "variables": [[v.name, v.low, v.high] for v in variables], "subjects": subjects, "seed": seed,
-                 "objectives": list(objectives), "base": base.as_dict()}
+                 "objectives": list(objectives), "base": base.as_dict(), "mppt": mppt}
     study = _study(out_dir, objectives, seed, len(variables), signature)
-    ev = Evaluator(mix, base, subjects, seed, out_dir, workers, cluster)
+    ev = Evaluator(mix, base, subjects, seed, out_dir, workers, cluster, mppt=mppt)
     try:
         search(study, ev, variables, objectives, trials, progress, seed)
         return _conclude(study, ev, mix, variables, objectives, base, out_dir, holdout, workers, t0)
@@ -203,7 +206,8 @@ def _conclude(study, ev: Evaluator, mix: Mix, variables: Sequence[Variable], obj
     pareto = [{"trial": t.number, "design": dict(t.params), "energy_J": t.values[0],
                "mass_g": t.values[1] if len(t.values) > 1 else build(base, dict(t.params))[0].m_kg * 1e3}
               for t in front]
-    hold = Evaluator(mix, base, holdout, ev.seed + HOLDOUT_SEED_OFFSET, out_dir, workers, held_out=True)
+    hold = Evaluator(mix, base, holdout, ev.seed + HOLDOUT_SEED_OFFSET, out_dir, workers, held_out=True,
+                     mppt=ev.mppt)
     try:
         held = held_out(hold, nominal, best_design)
     finally:

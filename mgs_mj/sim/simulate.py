@@ -131,7 +131,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         voltage_rate_hz: float = DEFAULT_VOLTAGE_RATE_HZ,
         trace_rate_hz: float = DEFAULT_TRACE_RATE_HZ, stepper: Stepper | None = DEFAULT_STEPPER,
         progress: Callable[[float], None] | None = None, chunk_steps: int = 20_000,
-        sink: MemorySink | DiskSink | None = None, audit_bound: float = 0.05) -> Result:
+        sink: MemorySink | DiskSink | None = None, audit_bound: float = 0.05,
+        load_control: Callable[[float, float, int], float] | None = None, control_every_s: float = 0.05) -> Result:
     """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
 
     Args:
@@ -150,6 +151,10 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         sink: where voltage and trace go (:class:`MemorySink` by default; a
             :class:`DiskSink` keeps memory flat on long runs).
         audit_bound: stop when the energy audit is off by more than this fraction.
+        load_control: a controller in the loop for the load (e.g.
+            :meth:`mgs_mj.control.controllers.PerturbObserve.update`): called every
+            ``control_every_s`` [s] with (time [s], load energy so far [J], completed jumps),
+            it returns the load [ohm] to hold next; ``load_ohm`` is the start load.
 
     Raises:
         SimulationError: when a guard trips (non-finite state, rotor past
@@ -158,6 +163,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     """
     params = params or Params.nominal()
     _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep)
+    if load_control is not None:
+        chunk_steps = min(chunk_steps, max(1, int(round(control_every_s / timestep))))
     t_wall = time.perf_counter()
     bench = isinstance(excitation, BenchExcitation)
     m = mdl.load_model("benchtop" if bench else "wrist", params, timestep)
@@ -189,6 +196,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         problem = rig.problem(audit_bound)
         if problem:
             raise SimulationError(problem, result(rig.steps_taken))
+        if load_control is not None:
+            _control_load(rig, load_control)
         if progress is not None:
             progress(min(1.0, (k0 + n) / n_steps))
     return result(n_steps)
@@ -240,6 +249,15 @@ class _Drive:
         out[:, table_column(z, "q")], out[:, table_column(z, "v")], out[:, table_column(z, "a")] = yaw, wz, wdz
         out[:, T_FX], out[:, T_FY], out[:, T_WDZ] = fx, fy, wdz
         return out
+
+
+def _control_load(rig: Coupled, control: Callable[[float, float, int], float]) -> None:
+    """Ask the load controller for the next load and hand it to the hook (eq. (14)'s R_l)."""
+    S = rig.S
+    load = control(float(S[layout.S_T]), float(S[layout.S_ELOAD]), int(S[layout.S_NJ]))
+    if not (isinstance(load, (int, float)) and math.isfinite(load) and load > 0):
+        raise ParamsError(f"the load controller returned {load!r}; a load must be a finite number of ohms > 0")
+    rig.P[layout.P_RL] = float(load)
 
 
 def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep) -> None:

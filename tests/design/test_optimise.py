@@ -115,3 +115,18 @@ def test_two_objectives_give_a_pareto_front_of_energy_against_mass(tmp_path):
     tried = [h["values"] for h in res.history]
     for m, e in front:  # nothing tried beats a front member on both counts
         assert not any(te > e and tm < m for te, tm in tried)
+
+
+def test_the_load_can_be_the_mppt_controller(tmp_path):
+    from mgs_mj.design.variables import DesignError
+
+    res = optimise(Mix.from_dict(JOG), parse_vars("deadband_deg"), tmp_path / "m", trials=3, seed=2, subjects=2,
+                   holdout=2, mppt=True)
+    fixed = optimise(Mix.from_dict(JOG), parse_vars("deadband_deg"), tmp_path / "f", trials=3, seed=2, subjects=2,
+                     holdout=2)
+    # the same designs (the nominal and the Sobol start): the controller moves the load off 550 ohm
+    assert res.history[0]["design"] == fixed.history[0]["design"]
+    assert res.nominal.energy_J > 0 and res.nominal.energy_J != fixed.nominal.energy_J
+    assert abs(res.nominal.energy_J / fixed.nominal.energy_J - 1) < 0.2  # it tracks, it does not wreck the harvest
+    with pytest.raises(DesignError, match="MPPT"):
+        optimise(Mix.from_dict(JOG), parse_vars("load_ohm"), tmp_path / "x", trials=2, mppt=True)

@@ -162,3 +162,25 @@ def test_same_whole_jumps_as_the_reference_at_weak_excitation():
     # and each within one drive period of the reference's (a release may fall on the
     # neighbouring stroke: break-away is a threshold crossing)
     np.testing.assert_allclose(ours.jumps[:, layout.J_T0], [j[0] for j in ref.jumps], atol=1 / 1.25)
+
+
+def test_a_load_controller_in_the_loop():
+    from mgs_mj.params import ParamsError
+
+    exc = BenchExcitation(1.25, 25.0)
+    fixed = run(exc, load_ohm=1200.0, duration_s=8.0, chunk_steps=100)  # the controller's 0.05-s chunks
+    held = run(exc, load_ohm=1200.0, duration_s=8.0, load_control=lambda t, e, n: 1200.0)
+    np.testing.assert_array_equal(held.v_load, fixed.v_load)  # holding the load changes nothing
+
+    def switch(t, e, n):
+        return 1200.0 if t < 4.0 else 550.0
+
+    both = run(exc, load_ohm=1200.0, duration_s=8.0, load_control=switch)
+    assert both.audit["closure_rel"] < 0.01  # eq. (14)'s R_l may change between steps: the audit still closes
+    low = run(exc, load_ohm=550.0, duration_s=8.0)
+    half = int(4.0 * both.voltage_rate_hz)
+    np.testing.assert_array_equal(both.v_load[:half], fixed.v_load[:half])
+    assert not np.array_equal(both.v_load[half + 4000:], fixed.v_load[half + 4000:])
+    assert both.mean_power_W != low.mean_power_W != fixed.mean_power_W
+    with pytest.raises(ParamsError, match="load controller"):
+        run(exc, load_ohm=1200.0, duration_s=1.0, load_control=lambda t, e, n: -5.0)
