@@ -112,12 +112,7 @@ class Params:
         overrides apply, so ``{"damping": "viscous", "b_m_Nms": 2e-5}`` works.
         """
         path = Path(path)
-        try:
-            raw = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParamsError(f"{path}: no such parameter file") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ParamsError(f"{path}: not valid JSON ({exc})") from None
+        raw = read_json_file(path, "parameter file", ParamsError)
         if not isinstance(raw, dict):
             raise ParamsError(f"{path}: expected a JSON object of parameter overrides")
         raw = {k: v for k, v in raw.items() if k not in ("format", "about") and not k.endswith("_note")}
@@ -237,3 +232,14 @@ _UNIT_SUFFIXES = (("_kg_m2", "kg m^2"), ("_Nm_per_rad", "N m/rad"), ("_Nms2", "N
 def unit_of(name: str) -> str:
     """The unit of the Params field ``name`` ("-" for ratios, counts and labels)."""
     return next((unit for suffix, unit in _UNIT_SUFFIXES if name.endswith(suffix)), "-")
+
+
+def read_json_file(path: Path, what: str, error: type[ValueError]) -> Any:
+    """The JSON content of ``path``; ``error`` (a one-line message naming the file) when
+    it is missing or not JSON. ``what`` names the kind of file ("parameter file")."""
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: not valid JSON ({exc})") from None

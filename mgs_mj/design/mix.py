@@ -22,13 +22,13 @@ directories, relative to MIX.json), ``none`` no motion (0 W, not simulated).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 from mgs_mj.motion import human
 from mgs_mj.motion.excitation import ImuTable
+from mgs_mj.params import read_json_file
 
 SOURCES = ("synthetic", "dataset", "imu", "none")
 SYNTHETIC_TASKS = tuple(human.TREADMILL_MPH)
@@ -103,13 +103,7 @@ class Mix:
     def from_file(cls, path: str | Path) -> Mix:
         """Read and check MIX.json (raises :class:`MixError` naming the file and the key)."""
         path = Path(path)
-        try:
-            raw = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise MixError(f"{path}: no such mix file") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise MixError(f"{path}: not valid JSON ({exc})") from None
-        return cls.from_dict(raw, path)
+        return cls.from_dict(read_json_file(path, "mix file", MixError), path)
 
     @classmethod
     def from_dict(cls, raw: Any, path: Path | None = None) -> Mix:
