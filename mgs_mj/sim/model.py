@@ -7,6 +7,8 @@ timestep from ``params`` through ``mujoco.MjSpec``, addressing everything by nam
 
 from __future__ import annotations
 
+import copy
+import functools
 from pathlib import Path
 
 import mujoco
@@ -35,7 +37,25 @@ def scene_path(scene: str) -> Path:
     return path
 
 
+MODEL_FIELDS = ("m_kg", "L_m", "I_cm_kg_m2", "b_m_Nms", "T_c_Nm", "arm_length_m", "g_m_s2")
+"""The parameters the MJCF carries (the rest act in the compiled hook)."""
+
+
 def load_model(scene: str, params: Params, timestep: float) -> mujoco.MjModel:
+    """``scene`` compiled with ``params`` and rigid-body ``timestep`` [s]: a fresh copy (the
+    hook writes into it) of a model compiled once per distinct scene, timestep and
+    :data:`MODEL_FIELDS` (compiling costs ~6 ms, copying < 1 ms: sweeps and fits run many
+    short simulations of one model)."""
+    return copy.copy(_compiled(scene, float(timestep), tuple(float(getattr(params, f)) for f in MODEL_FIELDS)))
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(scene: str, timestep: float, values: tuple[float, ...]) -> mujoco.MjModel:
+    params = dict(zip(MODEL_FIELDS, values, strict=True))
+    return _compile(scene, Params.nominal().replace(**params), timestep)
+
+
+def _compile(scene: str, params: Params, timestep: float) -> mujoco.MjModel:
     """Compile ``scene`` with ``params`` and rigid-body ``timestep`` [s]."""
     spec = mujoco.MjSpec.from_file(str(scene_path(scene)))
     spec.option.timestep = timestep

@@ -74,3 +74,16 @@ def test_the_closeup_camera_rides_with_the_housing_on_any_arm(arm_m):
     housing = d.xpos[m.body("housing").id]
     assert np.linalg.norm(d.cam_xpos[m.camera("closeup").id] - housing) == pytest.approx(0.09 - 0.012, abs=1e-9)
     assert np.linalg.norm(housing - d.xpos[m.body("arm").id]) == pytest.approx(np.hypot(arm_m, 0.012), abs=1e-9)
+
+
+def test_compiled_models_are_reused_but_every_run_gets_its_own_copy():
+    p = Params.nominal()
+    a, b = mdl.load_model("benchtop", p, 5e-4), mdl.load_model("benchtop", p, 5e-4)
+    assert a is not b
+    a.dof_frictionloss[:] = 123.0  # the hook writes into its model: the next run must not see it
+    assert not np.any(mdl.load_model("benchtop", p, 5e-4).dof_frictionloss == 123.0)
+    other = mdl.load_model("benchtop", p.replace(arm_length_m=0.3), 5e-4)
+    d = mujoco.MjData(other)
+    mujoco.mj_forward(other, d)
+    assert np.linalg.norm(d.xpos[other.body("housing").id] - d.xpos[other.body("arm").id]) == pytest.approx(
+        np.hypot(0.3, 0.012))
