@@ -5,8 +5,10 @@ excitation and load with the baseline model, compares them on physics-carrying
 features with tolerances from the data's own noise floor plus a model-error floor
 (:mod:`.features`, :mod:`.compare`), locates the mismatch, ranks the catalogue of
 left-out effects (:mod:`.effects`) by how well their signature explains it, fits
-the leading ones, validates them on held-out recordings and names one, or says
-"no missing physics detected" (:mod:`.fit`). :mod:`.report` writes the HTML
+the leading ones, validates them on held-out recordings and names one (verdict
+"missing_physics"), or says "no missing physics detected" when the baseline fits within
+the noise floor ("none"), or "unexplained" when it misfits and nothing tried explains it
+(:mod:`.fit`, :mod:`.verdict`). :mod:`.report` writes the HTML
 report; :mod:`.cli` the ``mgs-mj diagnose`` and ``mgs-mj effects`` commands.
 """
 

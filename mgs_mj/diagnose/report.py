@@ -26,7 +26,8 @@ if TYPE_CHECKING:
 
 OVERLAY_S = 0.12
 """Length of the pulse overlays after the onset [s]."""
-VERDICT_WORDS = {"missing_physics": "Missing physics", "none": "No missing physics detected"}
+VERDICT_WORDS = {"missing_physics": "Missing physics", "none": "No missing physics detected",
+                 "unexplained": "Unexplained misfit"}
 _CSS = ("body{font-family:sans-serif;max-width:1180px;margin:24px auto;padding:0 24px}"
         "img{max-width:100%;height:auto;display:block}table{border-collapse:collapse;margin:0.5em 0;display:block;"
         "overflow-x:auto;max-width:100%}td,th{border:1px solid #bbb;padding:2px 6px;font-size:0.9em}"

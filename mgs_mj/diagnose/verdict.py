@@ -22,7 +22,9 @@ class Diagnosis:
     """The outcome of :func:`diagnose` (``to_json()`` is the ``--json`` document).
 
     Attributes:
-        verdict: ``"missing_physics"`` or ``"none"``.
+        verdict: ``"missing_physics"`` (an effect explains the mismatch and validates on
+            held-out recordings), ``"none"`` (the baseline fits within the noise floor) or
+            ``"unexplained"`` (the baseline misfits and nothing tried explains it).
         effect: catalogue id of the named effect (None for "none").
         explanation: one plain sentence.
         parameters: {name: {value, unit, stderr, baseline}} of the named effect.
@@ -172,16 +174,26 @@ def _runners_doc(found, base: Params) -> list[dict[str, Any]]:
     return runners
 
 
+def within_noise(found) -> bool:
+    """Whether the baseline fits within the noise floor: chi^2 within 3 sigma of its n features."""
+    return found.chi2_0 <= found.n + 3.0 * math.sqrt(2.0 * found.n)
+
+
 def _no_effect_sentence(found, desc: str, n_recordings: int) -> str:
+    """The explanation of a "none" verdict (the baseline fits) or an "unexplained" one (it
+    misfits and nothing tried explains it: where, how much, and what came closest)."""
     chi2_0, n, sel = found.chi2_0, found.n, found.selection
-    if chi2_0 <= n + 3.0 * math.sqrt(2.0 * n):
+    if within_noise(found):
         return (f"No missing physics detected: the baseline ({desc}) fits all {n_recordings} recordings "
                 f"within their noise floor (chi2 {chi2_0:.1f} over {n} features).")
-    best = sel.ranked[0] if sel.ranked else None
-    why = f" (best candidate {best.effect.id}: {sel.reasons.get(best.effect.id, '')})" if best else ""
-    return (f"No missing physics detected: the baseline ({desc}) misfits (chi2 {chi2_0:.1f} over {n} "
-            f"features, mostly in {found.located['summary']}), but no catalogue effect explains it beyond the noise "
-            f"floor{why}.")
+    tried = len(found.screens)
+    closest = "; ".join(f"{f.effect.id} ({sel.reasons.get(f.effect.id, 'not enough')})" for f in sel.ranked[:3])
+    if not closest and found.screens:
+        closest = "; ".join(f"{s.effect.id} (screening-grid chi2 {s.chi2:.1f}, not refined)" for s in found.screens[:3])
+    return (f"Unexplained misfit: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 {chi2_0:.1f} "
+            f"over {n} features, mostly in {found.located['summary']}), and none of the {tried} candidate effects "
+            f"tried explains it within the noise floor" + (f"; closest: {closest}" if closest else "") +
+            ". The physics left out is not in the catalogue, or the recordings are not what their meta.json says.")
 
 
 def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], recordings: list[Recording],
@@ -193,7 +205,8 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
                   baseline=desc, base_params=base, wall_s=wall_s, n_runs=found.n_runs)
     w, n = found.selection.winner, found.n
     if w is None:
-        return Diagnosis("none", None, _no_effect_sentence(found, desc, len(measured)), {}, after=None,
+        verdict = "none" if within_noise(found) else "unexplained"
+        return Diagnosis(verdict, None, _no_effect_sentence(found, desc, len(measured)), {}, after=None,
                          held_out_gain=None, best_eval=None, **common)
     params = param_doc(w, base)
     rivals = "".join(f"; {r.effect.title} ({r.effect.id}) explains it nearly as well (penalised chi2 "

@@ -55,3 +55,16 @@ def test_baselines_by_name_file_or_object(tmp_path):
     assert baseline_params(p) is p
     with pytest.raises(ParamsError, match="no such parameter file"):
         baseline_params(tmp_path / "missing.json")
+
+
+def test_a_misfit_nothing_tried_explains_is_unexplained_not_none():
+    """Physics outside the candidates (here a detent torque twice the nominal, with only the
+    weight's viscous loss allowed) must never be reported as "no missing physics"."""
+    params = Params.nominal().replace(T_D_Nm=2 * Params.nominal().T_D_Nm)
+    recs = [make_recording(c, params, noise_v=0.01, seed=i) for i, c in enumerate(CONDS)]
+    d = diagnose(recs, "hybrid", effects=["weight_viscous"])
+    doc = d.to_json()
+    assert doc["verdict"] == "unexplained" and doc["effect"] is None
+    assert doc["before"]["chi2"] > 3 * doc["before"]["n_features"]  # a clear misfit
+    assert d.explanation.startswith("Unexplained misfit") and "No missing physics" not in d.explanation
+    assert "closest" in d.explanation and "mostly in" in d.explanation
