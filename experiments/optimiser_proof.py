@@ -28,7 +28,7 @@ import numpy as np
 
 from mgs_mj.design.mix import Mix
 from mgs_mj.design.objective import Evaluator
-from mgs_mj.design.optimise import _study, optimise, search
+from mgs_mj.design.optimise import open_study, optimise, search
 from mgs_mj.design.report import to_json, verdict, write_report
 from mgs_mj.design.variables import parse_vars
 from mgs_mj.params import Params
@@ -60,7 +60,7 @@ def grid_part(args: argparse.Namespace, work: Path) -> dict:
     (d_best, r_best), e_best = max(energies.items(), key=lambda kv: kv[1])
     budget = (grid_runs // 5) // runs_per_design  # trials whose simulations fit in a fifth of the grid's
     t0 = time.perf_counter()
-    study = _study(work / "opt", ("energy",), args.seed, 2, {"proof": "grid", "seed": args.seed})
+    study = open_study(work / "opt", ("energy",), args.seed, 2, {"proof": "grid", "seed": args.seed})
     ev = Evaluator(mix, base, args.subjects, args.seed, work / "opt", args.workers)
     try:
         search(study, ev, variables, ("energy",), budget, seed=args.seed)

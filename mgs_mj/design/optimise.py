@@ -62,7 +62,9 @@ class Outcome:
     wall_s: float
 
 
-def _study(out_dir: Path, objectives: Sequence[str], seed: int, n_vars: int, signature: dict[str, Any]):
+def open_study(out_dir: Path, objectives: Sequence[str], seed: int, n_vars: int, signature: dict[str, Any]):
+    """The Optuna study kept in ``out_dir/study.db`` (created, or resumed when it is of the same
+    problem ``signature``; a trial left running by a kill is marked failed)."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -187,7 +189,7 @@ def optimise(mix: Mix, variables: Sequence[Variable], out_dir: str | Path, *, ba
     signature = {"mix": json.dumps([dataclasses.asdict(a) for a in mix.activities], default=str),
                  "variables": [[v.name, v.low, v.high] for v in variables], "subjects": subjects, "seed": seed,
                  "objectives": list(objectives), "base": base.as_dict(), "mppt": mppt}
-    study = _study(out_dir, objectives, seed, len(variables), signature)
+    study = open_study(out_dir, objectives, seed, len(variables), signature)
     ev = Evaluator(mix, base, subjects, seed, out_dir, workers, cluster, mppt=mppt)
     try:
         search(study, ev, variables, objectives, trials, progress, seed)

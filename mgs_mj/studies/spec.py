@@ -54,12 +54,12 @@ class RunSpec:
         """The row's input columns as the text written to the table ('' = not set)."""
         ex = self.excitation
         bench = isinstance(ex, BenchExcitation)
-        cols = {"excitation": ex.label, "freq_hz": _text(ex.freq_hz) if bench else "",
-                "amp_deg": _text(ex.amp_deg) if bench else "", "imu_sha256": "" if bench else ex.sha256,
-                "load_ohm": _text(float(self.load_ohm)), "damping": self.damping,
-                "duration_s": _text(self.duration), "timestep_s": _text(float(self.timestep))}
+        cols = {"excitation": ex.label, "freq_hz": text_of(ex.freq_hz) if bench else "",
+                "amp_deg": text_of(ex.amp_deg) if bench else "", "imu_sha256": "" if bench else ex.sha256,
+                "load_ohm": text_of(float(self.load_ohm)), "damping": self.damping,
+                "duration_s": text_of(self.duration), "timestep_s": text_of(float(self.timestep))}
         for name, value in self.params:
-            cols[name] = _text(float(value))
+            cols[name] = text_of(float(value))
         return cols
 
     @property
@@ -84,7 +84,7 @@ def input_key(inputs: dict[str, str]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def _text(v: float) -> str:
+def text_of(v: float) -> str:
     """Exact, round-tripping text of a float (repr)."""
     return repr(float(v))
 

@@ -40,7 +40,7 @@ from mgs_mj.params import Params, ParamsError
 from mgs_mj.progress import Progress
 from mgs_mj.studies.executor import open_executor
 from mgs_mj.studies.spec import RunSpec
-from mgs_mj.studies.table import BASE_INPUTS, OUTPUTS, RESULTS_NAME, ResultsTable, _parse_table, typed_row
+from mgs_mj.studies.table import BASE_INPUTS, OUTPUTS, RESULTS_NAME, ResultsTable, parse_table, typed_row
 
 
 def simulate_spec(spec: RunSpec, keep_dir: str | None = None) -> dict[str, float]:
@@ -160,7 +160,7 @@ def _copy_reused(table: ResultsTable, specs: Sequence[RunSpec], reuse: Sequence[
         src = src / RESULTS_NAME if src.is_dir() else src
         if not wanted or not src.exists() or src.resolve() == table.path.resolve():
             continue
-        _, rows, _, _ = _parse_table(src, src.read_bytes())
+        _, rows, _, _ = parse_table(src, src.read_bytes())
         for key in [k for k in wanted if k in rows]:
             spec = wanted.pop(key)
             table.append({**spec.inputs(), **{c: rows[key].get(c, "") for c in OUTPUTS}, "key": key})

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.studies.spec import _text, input_key
+from mgs_mj.studies.spec import input_key, text_of
 
 RESULTS_NAME = "results.csv"
 
@@ -56,7 +56,7 @@ class ResultsTable:
             os.close(fd)
             raise ValueError(f"{path}: another sweep is writing this table") from None
         try:
-            header, rows, keep, dropped = _parse_table(path, _read_all(fd))
+            header, rows, keep, dropped = parse_table(path, _read_all(fd))
             if keep is not None:
                 os.ftruncate(fd, keep)
                 os.fsync(fd)
@@ -124,10 +124,10 @@ def _cell(v: Any) -> str:
         return str(int(v))
     if isinstance(v, (int, np.integer)):
         return str(int(v))
-    return _text(float(v))
+    return text_of(float(v))
 
 
-def _parse_table(path: Path, data: bytes):
+def parse_table(path: Path, data: bytes):
     """(header, rows by key, byte length to keep or None, whether a torn line was dropped)."""
     if not data:
         return None, {}, None, False
@@ -157,7 +157,7 @@ def read_results(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         path = path / RESULTS_NAME
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such results table")
-    _, rows, _, _ = _parse_table(path, path.read_bytes())
+    _, rows, _, _ = parse_table(path, path.read_bytes())
     return [typed_row(r) for r in rows.values()]
 
 

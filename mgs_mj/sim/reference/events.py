@@ -31,7 +31,7 @@ def _event(fun, direction: int, tag: str, t0: float, tol: float = 0.0):
     return g
 
 
-def _mode_events(model: RefModel, mode: str, s: int, centre: float, phi: float, t0: float) -> list:
+def mode_events(model: RefModel, mode: str, s: int, centre: float, phi: float, t0: float) -> list:
     """The terminal events that end a segment of the weight in ``mode`` (sign ``s``)."""
     A_of, T_c, eps_A, k, eta1 = model.A, model.T_c, model.eps_A, model.k, model.eta1
     if mode in (FREE, ENGAGED):
@@ -48,7 +48,7 @@ def _mode_events(model: RefModel, mode: str, s: int, centre: float, phi: float, 
             _event(lambda t, y: -s * A_of(t, phi) - T_c - eps_A, 1, "leave", t0)]
 
 
-def _monitor_events(monitor: str, well: float, half_well: float, t_end: float, t0: float) -> list:
+def monitor_events(monitor: str, well: float, half_well: float, t_end: float, t0: float) -> list:
     """The jump-monitor events; ``well`` is the current well centre in integrated alpha."""
     v = JUMP_QUIET_RAD_S
     if monitor == IDLE:  # the rotor leaves its well over a barrier top
@@ -69,7 +69,7 @@ def _monitor_events(monitor: str, well: float, half_well: float, t_end: float, t
             _event(lambda t, y: t - t_end, 1, "timer", t0)]
 
 
-def _decide_at_rest(model: RefModel, where: int, A: float, tau: float) -> tuple[str, int]:
+def decide_at_rest(model: RefModel, where: int, A: float, tau: float) -> tuple[str, int]:
     """Mode of a weight at rest: where = 0 inside the window, +1/-1 at that edge.
 
     A balance must be broken by more than the margin eps_A to set the weight moving, the

@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 from mgs_mj.params import Params
 from mgs_mj.physics.layout import JUMP_QUIET_RAD_S, JUMP_QUIET_S
 from mgs_mj.physics.weight import rest_angle
-from mgs_mj.sim.reference.events import FAST, IDLE, SLOW, _decide_at_rest, _mode_events, _monitor_events
+from mgs_mj.sim.reference.events import FAST, IDLE, SLOW, decide_at_rest, mode_events, monitor_events
 from mgs_mj.sim.reference.model import (
     ENGAGED,
     EXTENSIONS,
@@ -162,7 +162,7 @@ class _Integration:
         y[I_TW] = beta0 - model.eta2 * alpha0
         y[I_AL] = alpha0
         self.y, self.centre, self.alpha_off, self.t = y, y[I_PHI], 0.0, 0.0  # alpha = alpha_off + y[I_AL]
-        self.mode, self.s = _decide_at_rest(model, 0, model.A(0.0, y[I_PHI]), model.k * y[I_TW])
+        self.mode, self.s = decide_at_rest(model, 0, model.A(0.0, y[I_PHI]), model.k * y[I_TW])
         self.stored0 = model.stored(y)
         self.alpha_well = round(alpha0 / self.well_step) * self.well_step
         self.monitor, self.t_below, self.jump_start, self.e_start = IDLE, 0.0, 0.0, 0.0
@@ -183,8 +183,8 @@ class _Integration:
         if n_shift:
             self.alpha_off += n_shift * self.elec_period
             self.y[I_AL] -= n_shift * self.elec_period
-        events = _mode_events(self.model, mode, s, self.centre, self.y[I_PHI], t)
-        events += _monitor_events(self.monitor, self.alpha_well - self.alpha_off, self.half_well,
+        events = mode_events(self.model, mode, s, self.centre, self.y[I_PHI], t)
+        events += monitor_events(self.monitor, self.alpha_well - self.alpha_off, self.half_well,
                                   self.t_below + JUMP_QUIET_S, t)
         t_eval = None
         if self.grid is not None:  # the trace grid, plus the end time so the last state is returned
@@ -241,7 +241,7 @@ class _Integration:
             where = 0 if mode == FREE else s
             if where:
                 self.centre = y[I_PHI] - s * 0.5 * D
-            mode, s = _decide_at_rest(model, where, model.A(t, y[I_PHI]), model.k * y[I_TW])
+            mode, s = decide_at_rest(model, where, model.A(t, y[I_PHI]), model.k * y[I_TW])
         elif tag in ("edge", "wind"):
             mode = ENGAGED
         elif tag in ("slide+", "slide-"):
