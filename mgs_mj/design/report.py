@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import html
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -14,23 +13,12 @@ import numpy as np
 
 from mgs_mj.design.optimise import Outcome
 from mgs_mj.io.atomic import atomic_write_text
+from mgs_mj.io.jsonsafe import json_safe
 
 _CSS = ("body{font:14px/1.4 system-ui,sans-serif;max-width:1100px;margin:24px auto;padding:0 24px;color:#222}"
         "img{max-width:100%;display:block}table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;"
         "padding:3px 8px;text-align:right}th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}"
         ".verdict{font-size:1.1em;padding:0.6em;background:#f3f3f3;border-left:6px solid #555}")
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    return obj.item() if hasattr(obj, "item") else obj
 
 
 def _day(e) -> dict[str, Any]:
@@ -42,7 +30,7 @@ def to_json(o: Outcome) -> dict[str, Any]:
     """The ``mgs-design/1`` document of an outcome."""
     eff = {k: getattr(o, k).energy_J / o.bound[k].energy_J if o.bound[k].energy_J > 0 else None
            for k in ("nominal", "best")}
-    return _clean({
+    return json_safe({
         "format": "mgs-design/1", "objectives": list(o.objectives),
         "variables": [{"name": v.name, "unit": v.unit, "low": v.low, "high": v.high, "log": v.log, "doc": v.doc}
                       for v in o.variables],

@@ -13,6 +13,7 @@ from mgs_mj.diagnose.effects import by_id
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, HOLDOUT_MIN_GAIN, Fit, penalised
 from mgs_mj.diagnose.inputs import Rejected
+from mgs_mj.io.jsonsafe import json_safe
 from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
 
@@ -76,24 +77,12 @@ class Diagnosis:
             "thresholds": {"detect_min_dchi2": DETECT_MIN_DCHI2, "holdout_min_gain": HOLDOUT_MIN_GAIN},
             "wall_s": self.wall_s, "n_runs": self.n_runs,
         }
-        return _clean(doc)
+        return json_safe(doc)
 
 
 def _effect_info(effect_id: str) -> dict[str, str]:
     e = by_id(effect_id)
     return {"title": e.title, "level": e.level, "signature": e.signature, "source": e.source}
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if hasattr(obj, "item"):
-        return _clean(obj.item())
-    return obj
 
 
 def _noise_summary(m: Measured) -> dict[str, Any]:

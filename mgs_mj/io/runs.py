@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from mgs_mj.io.jsonsafe import json_safe
 from mgs_mj.io.reader import read_recording
 from mgs_mj.io.recording import BenchtopSpec, Recording
 from mgs_mj.motion.excitation import BenchExcitation, ImuTable
@@ -56,7 +56,7 @@ def write_run(result: Result, out_dir: str | Path, extra_summary: dict[str, Any]
     summary.update(extra_summary or {})
 
     def extra(tmp: Path) -> None:
-        (tmp / "summary.json").write_text(json.dumps(_clean(summary), indent=2) + "\n")
+        (tmp / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
         np.savez_compressed(tmp / "trace.npz", trace=result.trace, columns=np.array(TRACE_COLUMNS),
                             jumps=result.jumps, trace_rate_hz=result.trace_rate_hz)
 
@@ -84,19 +84,6 @@ def _label(result: Result) -> str:
     head = (f"bench {exc.freq_hz:g} Hz {exc.amp_deg:g} deg" if isinstance(exc, BenchExcitation)
             else f"imu {len(exc.t_s)} samples")
     return f"mgs-mj {head}, {result.load_ohm:g} ohm, {result.params.damping}"
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-safe copy: non-finite floats become None."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 def simulated_imu(result: Result) -> ImuTable:
