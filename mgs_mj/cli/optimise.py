@@ -61,5 +61,3 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
     print(verdict(to_json(outcome)))
     print(f"  wrote           {args.out / 'design.json'} and {page}")
     return 0
-
-

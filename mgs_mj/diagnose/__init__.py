@@ -42,24 +42,6 @@ def baseline_params(baseline: str | Path | Params) -> Params:
     return Params.from_file(baseline)
 
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path | Params = "hybrid", *,
              effects: Sequence[str] | None = None, workers: int = 1, timestep: float | None = None,
              progress: Callable[[str], None] | None = None) -> Diagnosis:

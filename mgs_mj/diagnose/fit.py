@@ -84,29 +84,6 @@ PRIOR_WEIGHT = 1.0
 """Weak prior towards the baseline in the held-out refits [chi^2 per unit of fit coordinate^2]."""
 
 
-# ------------------------------------------------------------------------ evaluation
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 # ------------------------------------------------------------------------ screening
 
 

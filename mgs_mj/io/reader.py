@@ -204,31 +204,7 @@ def _voltage_block(path: Path, meta: dict[str, Any]) -> tuple[str, float, float]
             _number(path, block, "rate_hz", "voltage."))
 
 
-# ------------------------------------------------------------------------------------ CSV files
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
+# ----------------------------------------------------------------------------- the files
 
 
 def _imu_from_table(path: Path, data: np.ndarray) -> tuple[ImuTable, float, str]:

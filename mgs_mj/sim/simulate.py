@@ -214,14 +214,6 @@ class SimulationError(RuntimeError):
         return (SimulationError, (str(self), self.partial))
 
 
-
-
-
-
-
-
-
-
 class _Drive:
     """Per-step drive table: the drive joints' (q, v, a) and eq. (5)'s excitation."""
 

@@ -72,22 +72,6 @@ def bound_spec(spec: RunSpec) -> dict[str, float]:
     return {"bound_W": b.power_W, "bound_b_e_Nms": b.b_e_Nms}
 
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 # ---- the driver ---------------------------------------------------------------------------
 @dataclasses.dataclass
 class SweepResult:
@@ -203,25 +187,3 @@ def _execute(table: ResultsTable, todo: list[RunSpec], built: dict[str, Params],
     finally:
         close()
         progress.done()
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-

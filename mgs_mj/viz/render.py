@@ -76,8 +76,6 @@ def bind_gl() -> None:
         raise RenderUnavailable(f"cannot load the {backend} GL backend: {exc}") from exc
 
 
-
-
 def slowmo_windows(jumps: np.ndarray, margin_s: float = SLOWMO_MARGIN_S) -> np.ndarray:
     """(start, end) [s] of the slow-motion span around each jump."""
     jumps = np.asarray(jumps).reshape(-1, layout.J_SIZE)
@@ -193,12 +191,6 @@ def _check_size(width: int, height: int) -> None:
     for name, v in (("width", width), ("height", height)):
         if not isinstance(v, (int, np.integer)) or v < 64 or v > 4096 or v % 2:
             raise ValueError(f"{name} must be an even number of pixels in 64..4096, got {v}")
-
-
-
-
-
-
 
 
 @dataclass(frozen=True)

@@ -152,16 +152,6 @@ def _num(v: Any, scale: float, unit: str) -> str:
     return "n/a" if v is None else f"{float(v) * scale:.4g} {unit}"
 
 
-
-
-
-
-
-
-
-
-
-
 def still_times(run: Any) -> list[tuple[float, str]]:
     """(time [s], caption) of the report's stills: the widest early swing, one mid-jump, the end."""
     tt, drive = run.col("t_s"), run.col("drive_rad")

@@ -82,8 +82,6 @@ class ReferenceResult:
         return float(np.mean([e for _, e in self.jumps])) if self.jumps else float("nan")
 
 
-
-
 def simulate_reference(params: Params, excitation, load_ohm: float, duration_s: float,
                        rtol: float = 1e-8, trace_dt: float | None = None, *,
                        method: str = "DOP853", max_step: float | None = None,
