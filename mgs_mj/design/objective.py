@@ -151,7 +151,11 @@ def _load_cache(path: Path) -> dict[str, float]:
 
 def _append_cache(path: Path, entries: dict[str, Any]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    torn = path.exists() and path.stat().st_size and path.read_bytes()[-1:] != b"\n"
+    torn = False
+    if path.exists() and path.stat().st_size:
+        with open(path, "rb") as f:  # the last byte only: the cache grows with every run
+            f.seek(-1, os.SEEK_END)
+            torn = f.read(1) != b"\n"
     with open(path, "a") as f:
         f.write(("\n" if torn else "") + json.dumps(entries) + "\n")
         f.flush()

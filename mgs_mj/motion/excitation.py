@@ -121,9 +121,10 @@ class ImuTable:
         """Time from the first to the last sample [s]."""
         return float(self.t_s[-1] - self.t_s[0])
 
-    @property
+    @functools.cached_property
     def sha256(self) -> str:
-        """Digest of the table's arrays (a sweep's run key)."""
+        """Digest of the table's arrays (a sweep's run key; computed once: the arrays are not
+        to be changed in place)."""
         h = hashlib.sha256()
         for a in (self.t_s, self.acc, self.gyro):
             h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
