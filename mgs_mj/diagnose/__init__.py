@@ -36,6 +36,7 @@ from mgs_mj.diagnose.inputs import load_recordings
 from mgs_mj.diagnose.limits import detection_limits
 from mgs_mj.diagnose.nextexp import next_experiment
 from mgs_mj.diagnose.second import Second, best_pair
+from mgs_mj.diagnose.stationarity import Stationarity, time_split
 from mgs_mj.diagnose.verdict import Diagnosis, fit_metrics, fit_residuals, fmt_params, make_diagnosis, param_doc
 from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
@@ -85,7 +86,17 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     steps = ACCURATE if timestep is None else (timestep, min(timestep, ACCURATE[1]))
     with Evaluator(measured, base, workers=workers, steps=steps) as ev:
         found = search(ev, cands, base, say)
+    if found.explained is not None:
+        say("time-split test of the explanation (first halves against second halves)")
+        found.stationarity = _time_split(found.explained, measured, [r for _, r in accepted], steps)
     return make_diagnosis(found, desc, base, measured, [r for _, r in accepted], rejected, time.perf_counter() - t0)
+
+
+def _time_split(explained: Evaluation, measured: Sequence, recordings: Sequence[Recording],
+                steps: tuple[float, float]) -> Stationarity:
+    """The time-split test (:mod:`.stationarity`) of the explanation ``explained``."""
+    recorded = [(m.spec, rec.v_load_V, float(rec.t_s[0])) for m, rec in zip(measured, recordings, strict=True)]
+    return time_split(recorded, explained.model, steps)
 
 
 @dataclasses.dataclass
@@ -93,7 +104,9 @@ class Search:
     """What the search found: the baseline's fit and where it misfits, the screened and
     fitted candidates and the selection among them, with their fit metrics, and each
     candidate's detection limit (:func:`.limits.detection_limits`) and the search for a
-    second effect on top of the first (:mod:`.second`)."""
+    second effect on top of the first (:mod:`.second`); ``explained`` is the whole
+    explanation's evaluation (None without a winner) and ``stationarity`` its time-split
+    test (:mod:`.stationarity`, run by :func:`diagnose`)."""
 
     base_eval: Evaluation
     chi2_0: float
@@ -108,6 +121,8 @@ class Search:
     limits: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     second: Second | None = None
     next_experiment: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    explained: Evaluation | None = None
+    stationarity: Stationarity | None = None
 
 
 def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], None]) -> Search:
@@ -132,7 +147,7 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     else:
         say(f"baseline chi2 {chi2_0:.1f} over {n} features: within the noise floor, no effect can be detected")
     sel = select(fits, chi2_0, n)
-    after, second = None, None
+    after, second, last = None, None, None
     if sel.winner is not None:
         first, second, why = best_pair(ev, sel, screens, n, say)
         if first is not sel.winner:  # a runner-up's pair explains more: it is the story told
@@ -150,4 +165,4 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     limits = detection_limits(cands, ev, DETECT_MIN_DCHI2 + math.log(max(n, 2)))
     say(f"detection limits of {len(cands)} effects")
     return Search(base_eval, chi2_0, n, loc, screens, fits, sel, fit_metrics(base_eval, ev), after, ev.n_runs, limits,
-                  second, proposals)
+                  second, proposals, last)

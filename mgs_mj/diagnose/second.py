@@ -37,6 +37,7 @@ from mgs_mj.diagnose.fit import (
     penalised,
     screen,
 )
+from mgs_mj.diagnose.priors import prior_penalty
 
 SECOND_SCREEN = 6
 """Candidates of the first screening screened again for a second effect."""
@@ -53,12 +54,15 @@ class Second:
         fit: the accepted second effect (fitted on top of the first), or None.
         reason: why it was added, or why none was ("" when none was looked for).
         tried: ids of the candidates screened again.
+        first_refit: the first effect refitted on top of the second (None when that did not help).
+        whole_prior: the whole explanation's prior penalty, when the steps' do not add up to it.
     """
 
     fit: Fit | None
     reason: str
     tried: list[str]
     first_refit: Fit | None = None
+    whole_prior: float | None = None
 
     @property
     def final(self) -> Fit | None:
@@ -67,8 +71,11 @@ class Second:
         return self.first_refit or self.fit
 
     def prior(self, first: Fit) -> float:
-        """Prior penalty of the whole explanation relative to the baseline (the penalties of
-        the steps add up: each is relative to the model it started from)."""
+        """Prior penalty of the whole explanation relative to the baseline: ``whole_prior`` when
+        it was computed from the final model (a swapped pair), else the steps' penalties added
+        up (each is relative to the model it started from)."""
+        if self.whole_prior is not None:
+            return self.whole_prior
         return first.prior + sum(f.prior for f in (self.fit, self.first_refit) if f is not None)
 
     def misfit(self, first: Fit) -> tuple[float, float]:
@@ -89,14 +96,18 @@ def _on_top_of(ev: Evaluator, best: Evaluation) -> Iterator[Evaluator]:
         ev.n_runs += view.n_runs - runs0
 
 
+def _refit(ev: Evaluator, fit: Fit, on: Evaluation, chi2: float) -> Fit:
+    """``fit``'s effect refitted on top of ``on`` (chi^2 ``chi2``), a model that holds it at its
+    current values besides another effect (one coordinate-descent pass); the fit starts at ``on``."""
+    with _on_top_of(ev, on) as view:
+        effect = fit.effect.for_baseline(view.base)
+        return fit_effect(effect, view, Screen(effect, u_base(effect, view.base), {}, chi2, chi2, {}))
+
+
 def _refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
-    """The first effect refitted with the second held at its optimum (one coordinate-descent
-    pass: a first fitted alone absorbs part of the second's signature), or None when that
-    does not lower chi^2 by at least 1."""
-    with _on_top_of(ev, second.best) as view:
-        effect = first.effect.for_baseline(view.base)
-        start = Screen(effect, u_base(effect, view.base), {}, second.chi2, second.chi2, {})
-        refit = fit_effect(effect, view, start)
+    """The first effect refitted with the second held at its optimum (a first fitted alone
+    absorbs part of the second's signature), or None when that does not lower chi^2 by at least 1."""
+    refit = _refit(ev, first, second.best, second.chi2)
     return refit if refit.chi2 < second.chi2 - 1.0 else None
 
 
@@ -141,16 +152,57 @@ def _total(first: Fit, second: Second, n: int) -> float:
     return sum(second.misfit(first)) + (first.k + second.fit.k) * math.log(max(n, 2))
 
 
+SWAP_TRY = 2
+"""Confirmed runners-up tried in place of the first effect once a pair is found (the swap step)."""
+
+
+def _swapped(ev: Evaluator, alt: Fit, second: Second) -> Second:
+    """The pair ``alt`` + ``second``'s effect, by coordinate descent from ``alt``'s own fit with
+    the second's values put on top: ``alt`` refitted with the second held, the second refitted
+    with ``alt`` held, ``alt`` once more (``first_refit``: the whole explanation)."""
+    f2 = second.fit
+    start = ev.one(f2.effect.model(alt.best.model.params, f2.best.values), f2.best.values, f2.best.u)
+    a1 = _refit(ev, alt, start, start.total()[0])
+    f2b = _refit(ev, f2, a1.best, a1.chi2)
+    a2 = _refit(ev, alt, f2b.best, f2b.chi2)
+    return Second(f2b, f"with {alt.effect.id} in the first's place, {f2.effect.id} and it refitted in turn leave "
+                       f"chi2 {a2.chi2:.1f}", second.tried, a2, prior_penalty(a2.best.model.params, ev.base))
+
+
+def _swap(ev: Evaluator, sel, first: Fit, second: Second, n: int,
+          say: Callable[[str], None]) -> tuple[Fit, Second, str]:
+    """Stepwise selection's swap step: with the second effect held, each of the best
+    :data:`SWAP_TRY` other confirmed candidates (not at the second's place) takes the first's
+    role, refitted on top of it; the pair with the lower penalised score (:func:`_total`) is
+    kept. Forward selection fixes its first step: with weight dry friction and a stronger
+    detent hidden, the detent *imbalance* fits best alone, and weight dry friction on top of
+    it leaves a pair that the true one beats by 50 in chi^2.
+
+    Returns (first, second, why the swap was made or "")."""
+    alts = [f for f in sel.ranked if f.effect.id in sel.confirmed and f is not first
+            and f.effect.id != second.fit.effect.id and f.effect.place != second.fit.effect.place][:SWAP_TRY]
+    best, why = (first, second), ""
+    for alt in alts:
+        cand = _swapped(ev, alt, second)
+        say(f"swap: {alt.effect.id} + {second.fit.effect.id}: chi2 {cand.final.chi2:.1f}, penalised "
+            f"{_total(alt, cand, n):.1f} vs {_total(*best, n):.1f}")
+        if _total(alt, cand, n) < _total(*best, n):
+            why = (f"with {second.fit.effect.id} held, {alt.effect.id} in place of {first.effect.id} explains the "
+                   f"data better: penalised chi2 {_total(alt, cand, n):.1f} vs {_total(first, second, n):.1f}")
+            best = (alt, cand)
+    return (*best, why)
+
+
 def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
               say: Callable[[str], None]) -> tuple[Fit, Second, str]:
     """The first effect and the second on top of it: the winner's, or, when a runner-up that
     was detected and confirmed at another place makes a better pair (a lower penalised score,
-    :func:`_total`), the runner-up's. Forward selection from the winner alone can start
-    from a stand-in: with viscous loss on the weight and a softer spring hidden, weight dry
-    friction fits best alone, and nothing at another place completes it.
+    :func:`_total`), the runner-up's; then the swap step (:func:`_swap`). Forward selection
+    from the winner alone can start from a stand-in: with viscous loss on the weight and a
+    softer spring hidden, weight dry friction fits best alone, and nothing at another place
+    completes it.
 
-    Returns (first, its second-effect search, why the runner-up's pair replaced the winner
-    or "")."""
+    Returns (first, its second-effect search, why the pair replaced the winner or "")."""
     w = sel.winner
     tries = [(w, second_effect(ev, w, screens, [w.effect.id, *(r.effect.id for r in sel.rivals)], n, say))]
     if tries[0][1].tried:  # the winner left enough misfit to look for a second: try the best other first too
@@ -159,9 +211,12 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
         if alt:
             tries.append((alt[0], second_effect(ev, alt[0], screens, [alt[0].effect.id], n, say)))
     first, second = min(tries, key=lambda t: _total(*t, n))
-    if first is w:
-        return w, second, ""
-    pair = f"{first.effect.id} + {second.fit.effect.id}" if second.fit else first.effect.id
-    why = (f"with a second effect on top, {pair} explains the data better than {w.effect.id}'s best pair: "
-           f"penalised chi2 {_total(first, second, n):.1f} vs {_total(*tries[0], n):.1f}")
+    why = ""
+    if first is not w:
+        pair = f"{first.effect.id} + {second.fit.effect.id}" if second.fit else first.effect.id
+        why = (f"with a second effect on top, {pair} explains the data better than {w.effect.id}'s best pair: "
+               f"penalised chi2 {_total(first, second, n):.1f} vs {_total(*tries[0], n):.1f}")
+    if second.fit is not None:
+        first, second, swap_why = _swap(ev, sel, first, second, n, say)
+        why = swap_why or why
     return first, second, why

@@ -52,7 +52,10 @@ class Diagnosis:
         closest: for an "unexplained" verdict whose best explanation was detected and confirmed
             but does not fit within the noise floor once the paper's measurements count as data
             (chi^2 + prior penalty > :func:`.fit.noise_floor`): that explanation, one or two
-            effects, each with parameters, chi^2, prior penalty and what implausible change it needs.
+            effects, each with parameters, chi^2, prior penalty and what implausible change it needs;
+            also when that explanation fits but not the recordings' halves alike.
+        stationarity: the time-split test of the explanation (:mod:`.stationarity`), None when
+            nothing was explained.
     """
 
     verdict: str
@@ -80,6 +83,7 @@ class Diagnosis:
     second: dict[str, Any] | None = None
     next_experiment: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     closest: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    stationarity: dict[str, Any] | None = None
 
     @property
     def ambiguous(self) -> bool:
@@ -107,7 +111,7 @@ class Diagnosis:
             "ambiguous_with": [_rival_doc(r, self.rival_parameters.get(r, {})) for r in self.rivals],
             "screened": self.screened, "detection_limits": self.detection_limits,
             "second_effect_search": self.second, "next_experiment": self.next_experiment,
-            "closest": self.closest,
+            "closest": self.closest, "stationarity": self.stationarity,
             "rejected": [{"recording": r.name, "reason": r.reason} for r in self.rejected],
             "recordings": [_noise_summary(m) for m in self.measured],
             "baseline": self.baseline,
@@ -271,6 +275,22 @@ def _short_sentence(found, desc: str, n_recordings: int, closest: list[dict[str,
             f"the grammar (mgs-mj effects lists it), or the recordings are not what their meta.json says.")
 
 
+def _drift_sentence(found, desc: str, n_recordings: int, closest: list[dict[str, Any]]) -> str:
+    """The explanation of an "unexplained" verdict whose explanation fits the recordings as a
+    whole but fails the time-split test (:mod:`.stationarity`)."""
+    st = found.stationarity
+    chi2, prior = explanation_misfit(found)
+    names = " plus ".join(f"{c['name']} ({c['id']}: {fmt_params(c['parameters'])})" for c in closest)
+    return (f"Unexplained misfit: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 "
+            f"{found.chi2_0:.1f} over {found.n} features, mostly in {found.located['summary']}). {names} fits "
+            f"them as a whole (chi2 {chi2:.1f}, prior penalty {prior:.1f}, within the noise floor "
+            f"{noise_floor(found.n):.1f}) but not their first and second halves alike: the halves differ from it "
+            f"by D = {st.statistic:.1f} over {st.n} pulse-size and shape features, beyond the noise floor "
+            f"{st.floor:.1f} (most in {st.worst()}). Either something changed during the recordings (a drifting "
+            f"channel gain, a coil warming up, wear), which no static parameter explains, or the explanation "
+            f"misses how the mechanism starts from rest.")
+
+
 def _second_doc(second, first: Fit) -> dict[str, Any] | None:
     """The JSON of the second-effect search (None when none was looked for)."""
     if second is None or not (second.reason or second.tried):
@@ -289,7 +309,8 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
     common = dict(located=found.located, before=found.before, runners_up=runners, screened=screened,
                   rejected=rejected, measured=measured, recordings=recordings, base_eval=found.base_eval,
                   baseline=desc, base_params=base, wall_s=wall_s, n_runs=found.n_runs,
-                  detection_limits=found.limits, next_experiment=found.next_experiment)
+                  detection_limits=found.limits, next_experiment=found.next_experiment,
+                  stationarity=found.stationarity.to_json() if found.stationarity else None)
     w, n = found.selection.winner, found.n
     if w is None:
         verdict = "none" if within_noise(found) else "unexplained"

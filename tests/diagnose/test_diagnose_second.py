@@ -60,3 +60,31 @@ def test_a_runner_up_at_another_place_that_makes_a_better_pair_is_the_story(monk
     monkeypatch.setattr(second_mod, "second_effect",
                         lambda ev, first, *a: second_mod.Second(None, "", []))  # winner within the floor
     assert second_mod.best_pair(None, sel, [], N, lambda msg: None)[0] is coulomb
+
+
+def test_the_swap_step_replaces_a_stand_in_first_when_the_pair_fits_better(monkeypatch, confirmed_fit):
+    """Seed 41's case: the detent imbalance wins alone and weight dry friction completes it to
+    chi2 54; with the friction held, the detent torque in the first's place leaves 16 plus a
+    prior of 25, and that pair is the story. A swap that fits worse is not made."""
+    from mgs_mj.diagnose.fit import select
+
+    base = Params.nominal()
+    imbalance = confirmed_fit("detent_imbalance", 238.8, detent_asym=0.43)
+    torque = confirmed_fit("detent_torque", 311.4, T_D_Nm=1.3 * base.T_D_Nm)
+    coulomb = confirmed_fit("weight_coulomb", 54.0, T_c_Nm=1.7 * base.T_c_Nm)
+    sel = select([imbalance, torque], 1336.7, N)
+    assert sel.winner is imbalance and "detent_torque" in sel.confirmed
+    monkeypatch.setattr(second_mod, "second_effect", lambda ev, first, *a: second_mod.Second(coulomb, "ok", ["x"]))
+    tried = []
+
+    def swapped(ev, alt, second, chi2=16.2):
+        tried.append(alt.effect.id)
+        return second_mod.Second(second.fit, "swapped", second.tried, confirmed_fit("detent_torque", chi2),
+                                 whole_prior=25.0)
+
+    monkeypatch.setattr(second_mod, "_swapped", swapped)
+    first, second, why = second_mod.best_pair(None, sel, [], N, lambda msg: None)
+    assert tried == ["detent_torque"] and first is torque and second.whole_prior == 25.0
+    assert second.misfit(first) == (16.2, 25.0) and "detent_torque in place of detent_imbalance" in why
+    monkeypatch.setattr(second_mod, "_swapped", lambda ev, alt, second: swapped(ev, alt, second, chi2=60.0))
+    assert second_mod.best_pair(None, sel, [], N, lambda msg: None)[0] is imbalance

@@ -1,0 +1,48 @@
+"""The time-split test (mgs_mj.diagnose.stationarity): a static explanation passes, a
+drifting channel gain that a static parameter mimics does not."""
+
+import pytest
+
+from mgs_mj.diagnose.compare import ACCURATE, measure
+from mgs_mj.diagnose.effects import Model
+from mgs_mj.diagnose.features import Feature
+from mgs_mj.diagnose.fit import noise_floor
+from mgs_mj.diagnose.stationarity import split_statistic, time_split
+from mgs_mj.diagnose.synth import Condition, make_recording
+from mgs_mj.params import Params
+
+
+def _table(scale: float, rel_se: float = 0.02) -> dict[str, Feature]:
+    vals = {"energy": ("energy", 8e-5), "env/a": ("amplitude", 1.2), "freq/a": ("frequency", 600.0),
+            "count": ("timing", 12.0)}
+    return {k: Feature(k, fam, "train", v * scale, v * scale * rel_se, 1) for k, (fam, v) in vals.items()}
+
+
+def test_split_statistic_cancels_a_static_proportional_misfit_and_sees_a_change():
+    rec = (_table(1.0), _table(1.0))
+    d_static, m = split_statistic((_table(1.1), _table(1.1)), rec)  # 10 % off in both halves
+    assert m == 3 and d_static == pytest.approx(0.0, abs=1e-12)  # the timing family is not compared
+    d_change, _ = split_statistic((_table(1.1), _table(0.9)), rec)  # off one way, then the other
+    assert d_change > 5 * noise_floor(m)  # each ratio 5 sigma apart (ln(1.1 / 0.9) / (2 x 0.02))
+
+
+CONDS = (Condition("benchtop", 1.5, 25, 1200, 10), Condition("benchtop", 2.0, 25, 550, 10))
+
+
+def _stationarity(truth: Params, model: Params, distort=None):
+    recs = [make_recording(c, truth, noise_v=0.01, gain=1.02, seed=7 + j, distort=distort, integrator="fine")
+            for j, c in enumerate(CONDS)]
+    ms = [measure(r, f"run-{j}", j) for j, r in enumerate(recs)]
+    return time_split([(m.spec, r.v_load_V, float(r.t_s[0])) for m, r in zip(ms, recs, strict=True)],
+                      Model(model), ACCURATE)
+
+
+def test_a_static_resistance_change_passes_and_a_gain_drift_it_mimics_fails():
+    base = Params.nominal("hybrid")
+    rc = base.replace(R_c_ohm=base.R_c_ohm * 1.2)
+    static = _stationarity(rc, rc)  # recorded with a 4x finer step than the model's
+    assert static.n > 20 and static.passed and static.statistic < static.n
+    drift = _stationarity(base, rc, lambda t, v: v * (1.0 - 0.2 * t / t[-1]))
+    assert not drift.passed and drift.statistic > 3 * drift.floor
+    doc = drift.to_json()
+    assert doc["passed"] is False and set(doc["per_record"]) == {"run-0", "run-1"}
