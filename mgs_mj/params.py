@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 DAMPING_MODELS = ("hybrid", "viscous")
+EXTENSION_FIELDS = ("L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym", "b_m2_Nms2")
+"""Params fields beyond the paper's model (0 reproduces the paper's), see :class:`Params`."""
 
 
 class ParamsError(ValueError):
@@ -49,7 +51,9 @@ class Params:
         b_gt2_Nms2: quadratic rotor drag, T = -b_gt2 alphad |alphad| [N m s^2];
         T_cgt_Nm: rotor Coulomb friction [N m];
         detent_asym: well-to-well detent imbalance e, T_d = -T_D (1 + e cos p alpha)
-            sin 2 p alpha (manufacturing imperfection, Section III A) [-].
+            sin 2 p alpha (manufacturing imperfection, Section III A) [-];
+        b_m2_Nms2: speed-squared drag on the oscillating weight (air drag on the
+            sector, or a bearing whose loss grows with speed), T = -b_m2 phid |phid| [N m s^2].
     """
 
     m_kg: float
@@ -76,6 +80,7 @@ class Params:
     b_gt2_Nms2: float = 0.0
     T_cgt_Nm: float = 0.0
     detent_asym: float = 0.0
+    b_m2_Nms2: float = 0.0
 
     # ---- construction -------------------------------------------------------------
     @classmethod
@@ -174,8 +179,7 @@ class Params:
         _check_damping(self.damping)
         positive = ("m_kg", "I_cm_kg_m2", "L_m", "eta1", "k_Nm_per_rad", "I_gt_kg_m2",
                     "Phi_max_Vs", "R_c_ohm", "eta2", "arm_length_m")
-        nonneg = ("b_m_Nms", "T_c_Nm", "deadband_deg", "T_D_Nm", "b_gt_Nms", "g_m_s2",
-                  "L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym")
+        nonneg = ("b_m_Nms", "T_c_Nm", "deadband_deg", "T_D_Nm", "b_gt_Nms", "g_m_s2", *EXTENSION_FIELDS)
         for name in positive + nonneg:
             v = getattr(self, name)
             if not math.isfinite(v):

@@ -9,7 +9,8 @@
   imperfection a tribology or electrical-machines text lists.
 * :data:`CELLS`: the (place, form) pairs the simulator can realise, each mapped onto a
   :class:`~mgs_mj.params.Params` field (so it is simulated by the testbench with its own
-  energy bookkeeping in the audit), with its unit, bounds and typical size. A cell is
+  energy bookkeeping in the audit; ``b_m2_Nms2``, the weight's speed-squared drag, is a
+  term the paper's model does not have), with its unit, bounds and typical size. A cell is
   realised by a hand-written catalogue entry (:mod:`.effects`, the same id, its
   well-sourced name and signature) when there is one, else generated here with a
   plain-language name built from place and form ("viscous damping on the rotor").
@@ -96,6 +97,10 @@ CELLS: tuple[Cell, ...] = (
          "the weight responds more slowly to the swing: pulse rate changes, most at fast drives"),
     Cell("weight", "eccentricity", "weight_eccentricity", "excitation", _rel("L_m", "m", 0.7, 1.4),
          "the inertial torque m L a scales with L: the pulse rate and the excitation threshold move"),
+    Cell("weight", "quadratic", "weight_quadratic_drag", "excitation",
+         (EffectParam("b_m2_Nms2", "N m s^2", 0.0, 2e-6, 2e-7, 2e-8),),
+         "a loss that grows with the square of the weight's speed (air drag on the sector, a bearing): "
+         "the pulse rate falls most at fast, large swings and hardly at slow ones; waveform unchanged"),
 )
 
 

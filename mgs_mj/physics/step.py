@@ -37,6 +37,7 @@ from mgs_mj.physics.layout import (
     MAX_ROTOR_RAD_S,
     P_BGT,
     P_BM,
+    P_BM2,
     P_DB,
     P_ETA1,
     P_ETA2,
@@ -61,6 +62,7 @@ from mgs_mj.physics.layout import (
     S_ELOAD,
     S_ERV,
     S_EWC,
+    S_EWQ,
     S_EWV,
     S_FAIL,
     S_FAIL_T,
@@ -80,10 +82,19 @@ from mgs_mj.physics.spring import spring_torque
 
 
 @njit(cache=True)
+def weight_drag(S, P) -> float:
+    """The speed-squared drag on the weight over the next step, -b_m2 phid |phid| at the rate
+    of the last step [N m] (explicit, as MuJoCo applies ``qfrc_applied``; 0 without it)."""
+    return -P[P_BM2] * S[S_PHID] * abs(S[S_PHID])
+
+
+@njit(cache=True)
 def weight_band(S, P):
-    """(bias torque, friction loss) [N m] the weight's hinge needs for the next step."""
+    """(bias torque, friction loss) [N m] the weight's hinge needs for the next step: the
+    ratchet band's bias plus the weight's speed-squared drag, and the band's friction."""
     tau_s = spring_torque(S[S_BETA], S[S_ALPHA], P[P_K], P[P_ETA2])
-    return ratchet_band(S[S_EDGE], tau_s, P[P_TC], P[P_ETA1])
+    bias, fl = ratchet_band(S[S_EDGE], tau_s, P[P_TC], P[P_ETA1])
+    return bias + weight_drag(S, P), fl
 
 
 @njit(cache=True)
@@ -93,8 +104,8 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
 
     phi, phid: the weight's angle [rad] and rate [rad/s] at the end of the step;
     A: inertial torque on the weight at the start of the step [N m];
-    tau_mech: the torque the rectifier and bearing friction put on the weight during
-    the step (bias plus friction constraint) [N m];
+    tau_mech: the torque the rectifier, bearing friction and speed-squared drag put on the
+    weight during the step (bias plus friction constraint) [N m];
     vlog: voltage buffer; sample j (at j P[P_VDT]) goes to vlog[j - S[S_VBASE]]
     (the caller drains the buffer and moves S_VBASE); jlog: jump log (see layout.J_*).
     """
@@ -109,7 +120,9 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
     S[S_EWV] += P[P_BM] * phid * dmean
     coulomb = P[P_TC] * abs(dmean)
     S[S_EWC] += coulomb
-    S[S_WRAT] += -tau_mech * dmean - coulomb
+    drag = weight_drag(S, P)  # the drag of this step (S_PHID is still its start rate)
+    S[S_EWQ] += -drag * dmean
+    S[S_WRAT] += -(tau_mech - drag) * dmean - coulomb
     S[S_PHI], S[S_PHID], S[S_DPHI] = phi, phid, dphi
 
     c, edge, dbeta = advance_window(S[S_C], phi, P[P_DB], P[P_ETA1])

@@ -60,3 +60,20 @@ def test_weight_band_is_free_inside_the_window():
     P = layout.pack_params(Params.nominal(), 1200.0, 2.5e-5)
     S = layout.initial_state(0.0)
     assert weight_band(S, P) == (0.0, P[layout.P_TC])
+
+
+def test_weight_speed_squared_drag_rides_on_the_band_and_is_booked_as_its_own_loss():
+    """b_m2 phid |phid| at the last step's rate is added to the band's bias, and the step books
+    it as the weight's speed-squared loss (force x MuJoCo's mean step motion), not ratchet work."""
+    c = 2e-7
+    P = layout.pack_params(Params.nominal().replace(b_m2_Nms2=c), 1200.0, 2.5e-5)
+    S = layout.initial_state(0.0)
+    S[layout.S_PHID], S[layout.S_DPHI] = -8.0, -8.0 * 1e-3
+    bias, fl = weight_band(S, P)
+    assert bias == pytest.approx(c * 64.0) and fl == P[layout.P_TC]
+    tau_mech = bias - 1e-5  # the drag plus a friction constraint torque
+    mechanism_step(S, P, -9e-3, -9.0, 0.0, tau_mech, 1e-3, np.zeros(100), np.zeros((4, layout.J_SIZE)))
+    dmean = 0.5 * (-9e-3 - 8e-3)
+    assert S[layout.S_EWQ] == pytest.approx(c * 64.0 * -dmean)
+    assert S[layout.S_WRAT] == pytest.approx(1e-5 * dmean - P[layout.P_TC] * abs(dmean))
+    assert weight_band(S, P)[0] == pytest.approx(c * 81.0)  # the new rate is the next step's

@@ -7,6 +7,7 @@ from mgs_mj.io.runs import simulated_imu
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params, ParamsError
 from mgs_mj.physics import layout
+from mgs_mj.sim.coupling import TR_PHID, TR_T
 from mgs_mj.sim.simulate import default_timestep, run
 
 FREQS = (0.8, 0.91, 1.1, 1.25)
@@ -14,7 +15,7 @@ AMPS = (12.5, 18.0, 25.0)
 
 
 @pytest.mark.parametrize("extension", [{"T_cgt_Nm": 1.42e-6}, {"T_cgt_Nm": 5e-6}, {"b_gt2_Nms2": 3e-11},
-                                       {"L_coil_H": 0.5}, {"detent_asym": 0.5}])
+                                       {"L_coil_H": 0.5}, {"detent_asym": 0.5}, {"b_m2_Nms2": 1e-6}])
 def test_energy_audit_closes_with_the_model_extensions(extension):
     # the rotor dry friction's smoothed law is a stiff damper at rest: one quiet RK4 step
     # of 5e-4 s across it chattered and the audit was 7 % off at 1.25 Hz / 18 deg / 550 ohm
@@ -42,6 +43,23 @@ def test_audit_books_the_work_mujocos_semi_implicit_step_does(timestep):
     assert a["spring_in_J"] > 0.05 * a["work_in_J"]
     assert a["closure_rel"] < 1e-3
     assert abs(a["ratchet_J"] - a["spring_in_J"]) < 2e-3 * a["spring_in_J"]
+
+
+def test_weight_speed_squared_drag_dissipates_its_closed_form_and_converges():
+    """The weight's drag b_m2 phid |phid| books its loss as the integral of b_m2 |phid|^3 over
+    the run (from the 1-kHz trace, trapezoidal), costs power, and gives the same power and
+    jumps under a 4x finer step."""
+    c = 5e-7
+    p = Params.nominal().replace(b_m2_Nms2=c)
+    exc = BenchExcitation(1.5, 25.0)
+    res = run(exc, p, 550.0, 12.0)
+    w = res.trace[:, TR_PHID]
+    loss = np.trapezoid(c * np.abs(w) ** 3, res.trace[:, TR_T])
+    assert res.audit["weight_quadratic_J"] == pytest.approx(loss, rel=0.02)
+    assert res.audit["weight_quadratic_J"] > 0.1 * res.audit["weight_coulomb_J"]
+    assert res.mean_power_W < 0.97 * run(exc, Params.nominal(), 550.0, 12.0).mean_power_W
+    fine = run(exc, p, 550.0, 12.0, timestep=res.timestep / 4, rotor_substep=2.5e-5 / 4)
+    assert fine.n_jumps == res.n_jumps and fine.mean_power_W == pytest.approx(res.mean_power_W, rel=0.01)
 
 
 @pytest.mark.parametrize("load_ohm", [550.0, 1200.0])

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from mgs_mj.motion.excitation import BenchExcitation
-from mgs_mj.params import Params
+from mgs_mj.params import EXTENSION_FIELDS, Params
 
 # weight modes
 FREE, STUCK, ENGAGED, HELD = "free", "stuck", "engaged", "held"
@@ -25,8 +25,8 @@ STATE = ("phi", "phid", "twist", "alpha", "alphad", "beta", "e_load", "e_coil", 
 (I_PHI, I_PHID, I_TW, I_AL, I_ALD, I_BETA, I_ELOAD, I_ECOIL, I_EROT, I_EWV, I_EWC, I_WIN) = range(len(STATE))
 N_STATE = len(STATE)
 
-# Params fields beyond the paper's model (0 = the paper); the reference does not model them
-EXTENSIONS = ("L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym")
+EXTENSIONS = EXTENSION_FIELDS
+"""Params fields beyond the paper's model (0 = the paper): the reference does not model them."""
 
 
 class ReferenceSolverError(RuntimeError):
