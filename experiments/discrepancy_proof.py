@@ -272,6 +272,15 @@ def _primary(kind: str) -> str | None:
     return "r_m" if first == "imu_offset" else by_id(first).params[0].name
 
 
+def _cpu_s() -> float:
+    """CPU time [s] (user + system) of this process and of its children that have ended (a
+    diagnosis's pool workers end with it)."""
+    import resource
+
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def run_case(spec: dict, workers: int = 1) -> dict:
     """Simulate the case's recordings, diagnose them blind, score the answer."""
     from mgs_mj.diagnose import diagnose
@@ -283,7 +292,9 @@ def run_case(spec: dict, workers: int = 1) -> dict:
         named = None
         if spec.get("mode") == "leave-one-out" and spec["kind"] != "none":  # hide the family from the named list
             named = [e.id for e in candidates(without=[spec["kind"]])]
+        cpu0 = _cpu_s()
         d = diagnose(dirs, spec["baseline"], effects=named, workers=workers)
+        cpu = _cpu_s() - cpu0
     doc = d.to_json()
     found, named = outcome(doc)
     verdict = score(spec["kind"], found, named)
@@ -299,7 +310,8 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "runners_up": [{k: r.get(k) for k in ("effect", "parameters", "chi2", "penalised_chi2", "held_out_gain",
                                                   "why_lost")} for r in doc["runners_up"][:3]],
             "ambiguous_with": [r["id"] for r in doc["ambiguous_with"]],
-            "diagnose_s": doc["wall_s"], "generate_s": t_gen, "n_runs": doc["n_runs"], "integrators_used": used,
+            "diagnose_s": doc["wall_s"], "diagnose_cpu_s": cpu, "generate_s": t_gen, "n_runs": doc["n_runs"],
+            "integrators_used": used,
             "n_recordings": len(spec["conditions"]),
             "recording_s": sum(c["duration_s"] for c in spec["conditions"])}
 
@@ -430,8 +442,12 @@ def summarise(results: list[dict]) -> str:
                      f"{r['n_recordings']:>4d} {r['recording_s']:>5.0f} {r['chi2_before']:>11.0f} {af:>7s} "
                      f"{ho:>8s} {pe:>9s} {r['diagnose_s']:>6.0f}")
     times = [r["diagnose_s"] for r in results]
+    cpu = [r["diagnose_cpu_s"] for r in results if "diagnose_cpu_s" in r]
     lines += ["", f"diagnose time per case: median {np.median(times):.0f} s, max {max(times):.0f} s "
               f"(target: median <= 300 s for 4-6 recordings)"]
+    if cpu:
+        lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
+                     f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
     story = [r for r in results if r["spec"]["index"] == 0 and r["spec"]["baseline"] == "viscous"]
     if story:
         r = story[0]
@@ -482,7 +498,7 @@ def main(argv: list[str] | None = None) -> int:
             return
         results[spec["index"]] = r
         print(f"  case {spec['index']:3d}: true {spec['kind']:<20s} found {r['found']:<20s} "
-              f"({r['diagnose_s']:.0f} s)", flush=True)
+              f"({r['diagnose_s']:.0f} s, CPU {r.get('diagnose_cpu_s', math.nan):.0f} s)", flush=True)
 
     if args.workers > 1 and len(todo) > 1:
         ex, close = open_executor(args.workers)
