@@ -40,7 +40,9 @@ from mgs_mj.sim.sinks import DiskSink, MemorySink, peak_memory_mib
 BENCH_TIMESTEP = 1e-3
 """The rigid step [s] of bench-top runs: on the 48-run bench grid its mean power is within
 1 % of a 4x finer step's, with the same jump count, at 47 points against the legacy 5e-4 s
-step's 46 (``python experiments/bench_grid.py --accuracy``), at twice the speed."""
+step's 46 (``python experiments/bench_grid.py --accuracy``), at twice the speed. The exception,
+1.25 Hz / 18 deg / 550 ohm, sits where the jumps switch between two kinds, and its 40-s power
+changes by 4.7 % over 0.22 % of amplitude at 16x this step (``python experiments/grid_outlier.py``)."""
 IMU_TIMESTEP = 1e-3
 """The rigid step [s] of IMU runs, as the bench's. With the table's force held at its mid-step
 value (:class:`_Drive`), 14 of 16 synthetic and recorded IMU runs (60 s) keep their power within
