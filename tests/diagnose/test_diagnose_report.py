@@ -62,7 +62,8 @@ def test_the_verdict_is_said_once_and_the_page_fits_1280_px(found, tmp_path):
 
     text = write_report(found, tmp_path / "rep").read_text()
     verdict = re.search(r"<p class='verdict'>(.*?)</p>", text).group(1)
-    assert verdict.lower().count("missing physics") == 1 and "+- nan" not in text and "e+07" not in text
+    words = re.sub(r"base64,[A-Za-z0-9+/=]+", "base64,", text)  # the page's text, not its images' bytes
+    assert verdict.lower().count("missing physics") == 1 and "+- nan" not in words and "e+07" not in words
     chromium = Path("/usr/bin/chromium")
     if not chromium.exists() or shutil.which("chromium") is None:
         pytest.skip("/usr/bin/chromium is absent")
