@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import ACCURATE, describe_location, locate, measure
+from mgs_mj.diagnose.compare import MODEL_STEPS, describe_location, locate, measure
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, cross_validate, fit_effect, screen, select
 from mgs_mj.diagnose.grammar import by_id, candidates
@@ -63,7 +63,8 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         effects: candidate ids to consider (default: every candidate of the effect grammar,
             :func:`.grammar.candidates`: the catalogue and the cells it generates).
         workers: processes simulating in parallel.
-        timestep: rigid-body step of the re-simulations [s] (default: the simulator's).
+        timestep: rigid-body step of the re-simulations [s] (default: the simulator's,
+            :data:`.compare.MODEL_STEPS`).
         progress: called with a short message at each stage.
     """
     t0 = time.perf_counter()
@@ -82,7 +83,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         cands = [e for e in cands if not e.imu_only]
     desc = base.damping if str(baseline) in ("hybrid", "viscous") else str(baseline)
     say(f"baseline ({desc}) on {len(measured)} recordings")
-    steps = ACCURATE if timestep is None else (timestep, min(timestep, ACCURATE[1]))
+    steps = MODEL_STEPS if timestep is None else (timestep, min(timestep, MODEL_STEPS[1]))
     with Evaluator(measured, base, workers=workers, steps=steps) as ev:
         found = search(ev, cands, base, say)
     return make_diagnosis(found, desc, base, measured, [r for _, r in accepted], rejected, time.perf_counter() - t0)

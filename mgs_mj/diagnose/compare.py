@@ -29,7 +29,8 @@ import numpy as np
 from mgs_mj.diagnose.effects import Model, axis_table
 from mgs_mj.diagnose.features import Feature, VoltageFeatures, voltage_features
 from mgs_mj.io.recording import BenchtopSpec, Recording
-from mgs_mj.motion.excitation import ImuTable
+from mgs_mj.motion.excitation import BenchExcitation, ImuTable
+from mgs_mj.sim.simulate import DEFAULT_ROTOR_SUBSTEP, QUICK_TRACE_RATE_HZ, default_timestep, run
 
 FLOORS = {  # feature name or family -> (relative, absolute) model-error floor
     "count": (0.03, 1.0),
@@ -42,7 +43,9 @@ FLOORS = {  # feature name or family -> (relative, absolute) model-error floor
 }
 """Model-error floor (relative, absolute in the feature's unit) by feature name, else family.
 Two correct integrators (a 4x finer step, the scipy reference) differ by a pulse in a
-count, a quarter drive period in the first pulse, ~1.5 % in energies (measured)."""
+count, a quarter drive period in the first pulse, ~1.5 % in energies (measured at the legacy
+5e-4 s step; the model now runs at :data:`MODEL_STEPS`, and the proof's controls,
+``python experiments/discrepancy_proof.py --mode controls``, check the floors still hold)."""
 GAIN_TOL = 0.05
 """Voltage-gain nuisance range (+-, relative)."""
 GAIN_GRID = np.linspace(1.0 - GAIN_TOL, 1.0 + GAIN_TOL, 41)
@@ -115,21 +118,28 @@ def measure(rec: Recording, name: str, index: int = 0) -> Measured:
     return Measured(spec, vf, vf.table())
 
 
-ACCURATE = (5e-4, 2.5e-5)
-"""(rigid-body step, rotor sub-step) [s] of the comparisons and of the synthetic recordings
-(:mod:`mgs_mj.diagnose.synth`): the simulator's legacy step, finer than today's default
-(the diagnosis and its proof were calibrated with it)."""
+MODEL_STEPS: tuple[float | None, float] = (5e-4, DEFAULT_ROTOR_SUBSTEP)
+"""(rigid-body step, rotor sub-step) [s] the model is re-simulated at: the legacy 5e-4 s rigid
+step with the simulator's default 5e-5 s rotor sub-step (a rigid step of None would take
+:func:`~mgs_mj.sim.simulate.default_timestep`). The synthetic recordings that stand in for
+reality stay at :data:`mgs_mj.diagnose.synth.RECORDING_STEPS` (2.5e-5 s sub-steps; its ``fine``
+and ``reference`` recordings also show the model's rigid-step error). The default 1e-3 s rigid step was tried: the
+true model's chi^2 against the proof's recordings stays as low (2.6 and 7.3 against 1.0 and
+17.4 on the paper's-story cases of seeds 1 (short) and 41, ``python experiments/model_step_check.py``),
+but chi^2 has a narrow valley in T_c (x0.933 or x1.067 costs 30-249) and at 1e-3 s the fit of weight
+Coulomb friction from the viscous baseline missed it: the paper's story of seed 1
+(``tests/diagnose/test_discrepancy_proof.py``) was named detent imbalance, that of seed 41 gave
+T_c 27 % off (``python experiments/discrepancy_proof.py --seed 41``, full size)."""
 NEGLIGIBLE_TAU_S = 6e-6
 """A coil time constant L / (R_c + R_l) below this is simulated as L = 0 (phase lag < 0.04 rad
 at the 1 kHz peak); above it the rotor sub-step is kept below tau / 1.5 (RK4 stability)."""
 
 
-def simulate_record(spec: RecordSpec, model: Model, steps: tuple[float, float] = ACCURATE) -> np.ndarray:
+def simulate_record(spec: RecordSpec, model: Model,
+                    steps: tuple[float | None, float] = MODEL_STEPS) -> np.ndarray:
     """The noise-free load voltage [V] of ``model`` under the recording's excitation and load,
-    sampled at the recording's rate from t = 0, with (rigid-body step, rotor sub-step) ``steps`` [s]."""
-    from mgs_mj.motion.excitation import BenchExcitation
-    from mgs_mj.sim.simulate import QUICK_TRACE_RATE_HZ, run
-
+    sampled at the recording's rate from t = 0, with (rigid-body step, rotor sub-step) ``steps`` [s]
+    (a rigid step of None: the simulator's default for the excitation)."""
     params = model.params
     timestep, substep = steps
     tau = params.L_coil_H / (params.R_c_ohm + spec.load_ohm)
@@ -145,6 +155,7 @@ def simulate_record(spec: RecordSpec, model: Model, steps: tuple[float, float] =
     else:
         exc = axis_table(spec.imu, model.imu_offset_m)
         duration = min(spec.duration_s, exc.span_s)
+    timestep = default_timestep(exc) if timestep is None else timestep
     res = run(exc, params, spec.load_ohm, duration, timestep=timestep, rotor_substep=min(timestep, substep),
               voltage_rate_hz=spec.rate_hz, trace_rate_hz=QUICK_TRACE_RATE_HZ)  # voltage only: stuck steps skip
     return res.v_load

@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from mgs_mj.diagnose.compare import (
-    ACCURATE,
     GAIN_GRID,
+    MODEL_STEPS,
     Z_CAP,
     Measured,
     RecordSpec,
@@ -29,7 +29,7 @@ from mgs_mj.params import Params
 from mgs_mj.studies.executor import open_executor
 
 
-def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float, float]) -> dict[str, Feature] | None:
+def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float | None, float]) -> dict[str, Feature] | None:
     from mgs_mj.sim.simulate import SimulationError
 
     try:
@@ -38,7 +38,7 @@ def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float, float]) -> di
         return None
 
 
-def _model_key(model: Model, spec: RecordSpec, steps: tuple[float, float]) -> tuple:
+def _model_key(model: Model, spec: RecordSpec, steps: tuple[float | None, float]) -> tuple:
     p = tuple(sorted(model.params.as_dict().items()))
     return (p, model.imu_offset_m if spec.kind == "imu" else None, steps)
 
@@ -93,7 +93,7 @@ class Evaluator:
     """
 
     def __init__(self, measured: Sequence[Measured], base: Params, workers: int = 1,
-                 steps: tuple[float, float] = ACCURATE):
+                 steps: tuple[float | None, float] = MODEL_STEPS):
         self.measured = list(measured)
         self.base = base
         self.steps = steps
@@ -124,7 +124,7 @@ class Evaluator:
         """Indices of all recordings."""
         return list(range(len(self.measured)))
 
-    def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float, float]):
+    def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float | None, float]):
         jobs = {}
         for model in models:
             for i in rows:

@@ -3,7 +3,8 @@
 A :class:`Condition` is one test run: a bench-top swing (frequency, amplitude,
 load, length) or a synthetic arm-swing IMU table (a pendulum of radius
 ``imu_radius_m`` whose amplitude breathes slowly, sampled at ``imu_rate_hz``).
-:func:`make_recording` simulates it with the given parameters, optionally
+:func:`make_recording` simulates it with the given parameters at :data:`RECORDING_STEPS`
+(finer than the diagnosis's model runs), optionally
 
 * with another integrator: ``"fine"`` (4x finer rigid-body and rotor steps) or
   ``"reference"`` (the independent scipy integrator :mod:`mgs_mj.sim.reference`, paper
@@ -31,6 +32,12 @@ from mgs_mj.motion.excitation import BenchExcitation, ImuTable, swing_arm_inerti
 from mgs_mj.params import Params
 
 INTEGRATORS = ("default", "fine", "reference")
+RECORDING_STEPS = (5e-4, 2.5e-5)
+"""(rigid-body step, rotor sub-step) [s] of the ``default`` synthetic recording (``fine``: both
+/ 4): the simulator's legacy step. A recording stands in for reality and the model for the
+simulator, so they are set apart: the diagnosis simulates its models at
+:data:`mgs_mj.diagnose.compare.MODEL_STEPS` (the same rigid step, twice the rotor sub-step).
+The model's rigid-step error shows only against the ``fine`` and ``reference`` recordings."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,7 +98,6 @@ def arm_swing_table(cond: Condition, g_m_s2: float = 9.81) -> ImuTable:
 def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
              table: ImuTable | None) -> np.ndarray:
     """Noise-free load voltage at rate_hz from t = 0 [V]."""
-    from mgs_mj.diagnose.compare import ACCURATE
     from mgs_mj.sim.simulate import run
 
     if cond.kind == "benchtop":
@@ -107,8 +113,8 @@ def _voltage(cond: Condition, params: Params, integrator: str, rate_hz: float,
         rr = simulate_reference(params, exc, cond.load_ohm, cond.duration_s, rtol=1e-7, trace_dt=1.0 / rate_hz)
         return np.interp(np.arange(n) / rate_hz, rr.trace["t"], rr.trace["v_load"])
     div = 4 if integrator == "fine" else 1
-    res = run(exc, params, cond.load_ohm, cond.duration_s, timestep=ACCURATE[0] / div,
-              rotor_substep=ACCURATE[1] / div, voltage_rate_hz=rate_hz)
+    res = run(exc, params, cond.load_ohm, cond.duration_s, timestep=RECORDING_STEPS[0] / div,
+              rotor_substep=RECORDING_STEPS[1] / div, voltage_rate_hz=rate_hz)
     return res.v_load[:n]
 
 
