@@ -203,7 +203,13 @@ def case_spec(seed: int, index: int, short: bool = False, mode: str = "single") 
 
 
 def _spec_key(spec: dict) -> str:
-    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:12]
+    """The key a saved case is reused under: its spec and the steps of the model runs and of the
+    synthetic recordings (a case saved at other steps is run again)."""
+    from mgs_mj.diagnose.compare import MODEL_STEPS
+    from mgs_mj.diagnose.synth import RECORDING_STEPS
+
+    steps = {"model_steps": MODEL_STEPS, "recording_steps": RECORDING_STEPS}
+    return hashlib.sha256(json.dumps({**spec, **steps}, sort_keys=True).encode()).hexdigest()[:12]
 
 
 def oog_distortion(kind: str, truth: dict[str, float]):
@@ -222,14 +228,20 @@ def oog_distortion(kind: str, truth: dict[str, float]):
     return None
 
 
-def _make_recordings(spec: dict, tmp: Path) -> tuple[list[Path], list[str]]:
+def truth_params(spec: dict) -> Params:
+    """The parameters the case's recordings are made with: its baseline with the hidden Params
+    fields set (a viscous baseline's recordings start from the hybrid set: the paper's story)."""
+    base = Params.nominal(spec["baseline"])
+    fields = {k: v for k, v in spec["truth"].items() if hasattr(base, k)}
+    return Params.nominal("hybrid").replace(**fields) if base.T_c_Nm == 0 else base.replace(**fields)
+
+
+def make_recordings(spec: dict, tmp: Path) -> tuple[list[Path], list[str]]:
     """Simulate and write the case's recordings; returns their directories and the integrators used."""
     from mgs_mj.diagnose.synth import Condition, make_recording
 
-    base = Params.nominal(spec["baseline"])
     truth = spec["truth"]
-    fields = {k: v for k, v in truth.items() if hasattr(base, k)}
-    params = Params.nominal("hybrid").replace(**fields) if base.T_c_Nm == 0 else base.replace(**fields)
+    params = truth_params(spec)
     offset = (truth.get("r_x_m", 0.0), truth.get("r_y_m", 0.0))
     distort = oog_distortion(spec["kind"], truth)
     dirs, used = [], []
@@ -287,7 +299,7 @@ def run_case(spec: dict, workers: int = 1) -> dict:
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mgs-proof-") as tmp:
-        dirs, used = _make_recordings(spec, Path(tmp))
+        dirs, used = make_recordings(spec, Path(tmp))
         t_gen = time.perf_counter() - t0
         named = None
         if spec.get("mode") == "leave-one-out" and spec["kind"] != "none":  # hide the family from the named list

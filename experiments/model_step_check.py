@@ -1,0 +1,68 @@
+"""Is the diagnosis's model step accurate enough? chi^2 of the true model against a proof case's recordings.
+
+Makes the recordings of one case of ``experiments/discrepancy_proof.py`` (at the synthetic
+recordings' own step, :data:`mgs_mj.diagnose.synth.RECORDING_STEPS`, or the case's
+integrator), then evaluates, at each model step, the chi^2 (profiled over the gain; per
+recording in brackets) of the model the recordings were made with and of that model with
+each hidden parameter scaled by 1 -+ ``--rel``: a low chi^2 at the truth means the model
+step is accurate there; the rise off it shows how narrow the valley a fit must find is.
+
+    python experiments/model_step_check.py [--seed 1] [--index 0] [--short] [--rel 0.067]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import discrepancy_proof as proof  # noqa: E402
+
+from mgs_mj.diagnose.compare import MODEL_STEPS, measure  # noqa: E402
+from mgs_mj.diagnose.effects import Model  # noqa: E402
+from mgs_mj.diagnose.evaluate import Evaluator  # noqa: E402
+from mgs_mj.diagnose.inputs import load_recordings  # noqa: E402
+from mgs_mj.params import Params  # noqa: E402
+
+STEPS = ((None, 5e-5), (5e-4, 5e-5), (5e-4, 2.5e-5))
+"""(rigid step [s] or None for the simulator's default, rotor sub-step [s]) compared: the
+default step, the legacy rigid step with the default sub-step, the legacy step."""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--index", type=int, default=0)
+    ap.add_argument("--short", action="store_true")
+    ap.add_argument("--rel", type=float, default=0.067, help="relative change of each hidden parameter (0.067)")
+    args = ap.parse_args()
+    spec = proof.case_spec(args.seed, args.index, args.short)
+    truth = proof.truth_params(spec)
+    hidden = {k: v for k, v in spec["truth"].items() if hasattr(truth, k)}
+    models = {"truth": truth}
+    for k, v in hidden.items():
+        for f in (1 - args.rel, 1 + args.rel):
+            models[f"{k} x{f:.3f}"] = truth.replace(**{k: v * f})
+    with tempfile.TemporaryDirectory() as tmp:
+        dirs, used = proof.make_recordings(spec, Path(tmp))
+        accepted, _ = load_recordings(dirs)
+    measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
+    print(f"case {args.index} of seed {args.seed} ({'short' if args.short else 'full'}): {spec['kind']}, "
+          f"hidden {hidden}, {len(measured)} recordings made by {sorted(set(used))}; the diagnosis runs at "
+          f"{MODEL_STEPS}")
+    for steps in STEPS:
+        with Evaluator(measured, Params.nominal(spec["baseline"]), steps=steps) as ev:
+            cells = []
+            for name, params in models.items():
+                e = ev.one(Model(params), {}, ())
+                chi2, gi = e.total()
+                cells.append(f"{name} {chi2:.1f} [" + " ".join(f"{c:.0f}" for c in e.chi2()[:, gi]) + "]")
+        print(f"model step {steps}: " + "; ".join(cells), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
