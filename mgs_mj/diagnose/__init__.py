@@ -63,8 +63,8 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         effects: candidate ids to consider (default: every candidate of the effect grammar,
             :func:`.grammar.candidates`: the catalogue and the cells it generates).
         workers: processes simulating in parallel.
-        timestep: rigid-body step of the re-simulations [s] (default: the simulator's,
-            :data:`.compare.MODEL_STEPS`).
+        timestep: rigid-body step of the re-simulations [s] (default: that of
+            :data:`.compare.MODEL_STEPS`, 5e-4 s, with its 5e-5 s rotor sub-step).
         progress: called with a short message at each stage.
     """
     t0 = time.perf_counter()
