@@ -203,7 +203,13 @@ def case_spec(seed: int, index: int, short: bool = False, mode: str = "single") 
 
 
 def _spec_key(spec: dict) -> str:
-    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:12]
+    """The key a saved case is reused under: its spec and the steps of the model runs and of the
+    synthetic recordings (a case saved at other steps is run again)."""
+    from mgs_mj.diagnose.compare import MODEL_STEPS
+    from mgs_mj.diagnose.synth import RECORDING_STEPS
+
+    steps = {"model_steps": MODEL_STEPS, "recording_steps": RECORDING_STEPS}
+    return hashlib.sha256(json.dumps({**spec, **steps}, sort_keys=True).encode()).hexdigest()[:12]
 
 
 def oog_distortion(kind: str, truth: dict[str, float]):
@@ -222,14 +228,20 @@ def oog_distortion(kind: str, truth: dict[str, float]):
     return None
 
 
-def _make_recordings(spec: dict, tmp: Path) -> tuple[list[Path], list[str]]:
+def truth_params(spec: dict) -> Params:
+    """The parameters the case's recordings are made with: its baseline with the hidden Params
+    fields set (a viscous baseline's recordings start from the hybrid set: the paper's story)."""
+    base = Params.nominal(spec["baseline"])
+    fields = {k: v for k, v in spec["truth"].items() if hasattr(base, k)}
+    return Params.nominal("hybrid").replace(**fields) if base.T_c_Nm == 0 else base.replace(**fields)
+
+
+def make_recordings(spec: dict, tmp: Path) -> tuple[list[Path], list[str]]:
     """Simulate and write the case's recordings; returns their directories and the integrators used."""
     from mgs_mj.diagnose.synth import Condition, make_recording
 
-    base = Params.nominal(spec["baseline"])
     truth = spec["truth"]
-    fields = {k: v for k, v in truth.items() if hasattr(base, k)}
-    params = Params.nominal("hybrid").replace(**fields) if base.T_c_Nm == 0 else base.replace(**fields)
+    params = truth_params(spec)
     offset = (truth.get("r_x_m", 0.0), truth.get("r_y_m", 0.0))
     distort = oog_distortion(spec["kind"], truth)
     dirs, used = [], []
@@ -272,18 +284,29 @@ def _primary(kind: str) -> str | None:
     return "r_m" if first == "imu_offset" else by_id(first).params[0].name
 
 
+def _cpu_s() -> float:
+    """CPU time [s] (user + system) of this process and of its children that have ended (a
+    diagnosis's pool workers end with it)."""
+    import resource
+
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def run_case(spec: dict, workers: int = 1) -> dict:
     """Simulate the case's recordings, diagnose them blind, score the answer."""
     from mgs_mj.diagnose import diagnose
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mgs-proof-") as tmp:
-        dirs, used = _make_recordings(spec, Path(tmp))
+        dirs, used = make_recordings(spec, Path(tmp))
         t_gen = time.perf_counter() - t0
         named = None
         if spec.get("mode") == "leave-one-out" and spec["kind"] != "none":  # hide the family from the named list
             named = [e.id for e in candidates(without=[spec["kind"]])]
+        cpu0 = _cpu_s()
         d = diagnose(dirs, spec["baseline"], effects=named, workers=workers)
+        cpu = _cpu_s() - cpu0
     doc = d.to_json()
     found, named = outcome(doc)
     verdict = score(spec["kind"], found, named)
@@ -299,7 +322,8 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "runners_up": [{k: r.get(k) for k in ("effect", "parameters", "chi2", "penalised_chi2", "held_out_gain",
                                                   "why_lost")} for r in doc["runners_up"][:3]],
             "ambiguous_with": [r["id"] for r in doc["ambiguous_with"]],
-            "diagnose_s": doc["wall_s"], "generate_s": t_gen, "n_runs": doc["n_runs"], "integrators_used": used,
+            "diagnose_s": doc["wall_s"], "diagnose_cpu_s": cpu, "generate_s": t_gen, "n_runs": doc["n_runs"],
+            "integrators_used": used,
             "n_recordings": len(spec["conditions"]),
             "recording_s": sum(c["duration_s"] for c in spec["conditions"])}
 
@@ -430,8 +454,12 @@ def summarise(results: list[dict]) -> str:
                      f"{r['n_recordings']:>4d} {r['recording_s']:>5.0f} {r['chi2_before']:>11.0f} {af:>7s} "
                      f"{ho:>8s} {pe:>9s} {r['diagnose_s']:>6.0f}")
     times = [r["diagnose_s"] for r in results]
+    cpu = [r["diagnose_cpu_s"] for r in results if "diagnose_cpu_s" in r]
     lines += ["", f"diagnose time per case: median {np.median(times):.0f} s, max {max(times):.0f} s "
               f"(target: median <= 300 s for 4-6 recordings)"]
+    if cpu:
+        lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
+                     f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
     story = [r for r in results if r["spec"]["index"] == 0 and r["spec"]["baseline"] == "viscous"]
     if story:
         r = story[0]
@@ -482,7 +510,7 @@ def main(argv: list[str] | None = None) -> int:
             return
         results[spec["index"]] = r
         print(f"  case {spec['index']:3d}: true {spec['kind']:<20s} found {r['found']:<20s} "
-              f"({r['diagnose_s']:.0f} s)", flush=True)
+              f"({r['diagnose_s']:.0f} s, CPU {r.get('diagnose_cpu_s', math.nan):.0f} s)", flush=True)
 
     if args.workers > 1 and len(todo) > 1:
         ex, close = open_executor(args.workers)
