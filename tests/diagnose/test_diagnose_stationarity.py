@@ -3,7 +3,7 @@ drifting channel gain that a static parameter mimics does not."""
 
 import pytest
 
-from mgs_mj.diagnose.compare import ACCURATE, measure
+from mgs_mj.diagnose.compare import MODEL_STEPS, measure
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.features import Feature
 from mgs_mj.diagnose.fit import noise_floor
@@ -34,7 +34,7 @@ def _stationarity(truth: Params, model: Params, distort=None):
             for j, c in enumerate(CONDS)]
     ms = [measure(r, f"run-{j}", j) for j, r in enumerate(recs)]
     return time_split([(m.spec, r.v_load_V, float(r.t_s[0])) for m, r in zip(ms, recs, strict=True)],
-                      Model(model), ACCURATE)
+                      Model(model), MODEL_STEPS)
 
 
 def test_a_static_resistance_change_passes_and_a_gain_drift_it_mimics_fails():
