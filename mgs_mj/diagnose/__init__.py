@@ -87,15 +87,14 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     steps = MODEL_STEPS if timestep is None else (timestep, min(timestep, MODEL_STEPS[1]))
     with Evaluator(measured, base, workers=workers, steps=steps) as ev:
         found = search(ev, cands, base, say)
-    if found.explained is not None:
-        say("time-split test of the explanation (first halves against second halves)")
-        found.stationarity = _time_split(found.explained, measured, [r for _, r in accepted], steps)
+    say("time-split test (first halves against second halves)")
+    found.stationarity = _time_split(found.explained or found.base_eval, measured, [r for _, r in accepted], steps)
     return make_diagnosis(found, desc, base, measured, [r for _, r in accepted], rejected, time.perf_counter() - t0)
 
 
 def _time_split(explained: Evaluation, measured: Sequence, recordings: Sequence[Recording],
                 steps: tuple[float, float]) -> Stationarity:
-    """The time-split test (:mod:`.stationarity`) of the explanation ``explained``."""
+    """The time-split test (:mod:`.stationarity`) of the evaluated model ``explained``."""
     recorded = [(m.spec, rec.v_load_V, float(rec.t_s[0])) for m, rec in zip(measured, recordings, strict=True)]
     return time_split(recorded, explained.model, steps)
 
@@ -106,8 +105,8 @@ class Search:
     fitted candidates and the selection among them, with their fit metrics, and each
     candidate's detection limit (:func:`.limits.detection_limits`) and the search for a
     second effect on top of the first (:mod:`.second`); ``explained`` is the whole
-    explanation's evaluation (None without a winner) and ``stationarity`` its time-split
-    test (:mod:`.stationarity`, run by :func:`diagnose`)."""
+    explanation's evaluation (None without a winner) and ``stationarity`` the time-split
+    test (:mod:`.stationarity`, run by :func:`diagnose`) of it, or of the baseline without one."""
 
     base_eval: Evaluation
     chi2_0: float

@@ -54,8 +54,8 @@ class Diagnosis:
             (chi^2 + prior penalty > :func:`.fit.noise_floor`): that explanation, one or two
             effects, each with parameters, chi^2, prior penalty and what implausible change it needs;
             also when that explanation fits but not the recordings' halves alike.
-        stationarity: the time-split test of the explanation (:mod:`.stationarity`), None when
-            nothing was explained.
+        stationarity: the time-split test (:mod:`.stationarity`) of the explanation, or of the
+            baseline when nothing was named.
     """
 
     verdict: str
@@ -275,20 +275,33 @@ def _short_sentence(found, desc: str, n_recordings: int, closest: list[dict[str,
             f"the grammar (mgs-mj effects lists it), or the recordings are not what their meta.json says.")
 
 
+def _halves_clause(found) -> str:
+    """What the time-split test found, as the end of a sentence (:mod:`.stationarity`)."""
+    st = found.stationarity
+    return (f"but not their first and second halves alike: the halves differ from it by D = {st.statistic:.1f} "
+            f"over {st.n} pulse-size and shape features, beyond the noise floor {st.floor:.1f} (most in "
+            f"{st.worst()}). Either something changed during the recordings (a drifting channel gain, a coil "
+            f"warming up, wear), which no static parameter explains, or the model misses how the mechanism starts "
+            f"from rest.")
+
+
 def _drift_sentence(found, desc: str, n_recordings: int, closest: list[dict[str, Any]]) -> str:
     """The explanation of an "unexplained" verdict whose explanation fits the recordings as a
     whole but fails the time-split test (:mod:`.stationarity`)."""
-    st = found.stationarity
     chi2, prior = explanation_misfit(found)
     names = " plus ".join(f"{c['name']} ({c['id']}: {fmt_params(c['parameters'])})" for c in closest)
     return (f"Unexplained misfit: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 "
             f"{found.chi2_0:.1f} over {found.n} features, mostly in {found.located['summary']}). {names} fits "
             f"them as a whole (chi2 {chi2:.1f}, prior penalty {prior:.1f}, within the noise floor "
-            f"{noise_floor(found.n):.1f}) but not their first and second halves alike: the halves differ from it "
-            f"by D = {st.statistic:.1f} over {st.n} pulse-size and shape features, beyond the noise floor "
-            f"{st.floor:.1f} (most in {st.worst()}). Either something changed during the recordings (a drifting "
-            f"channel gain, a coil warming up, wear), which no static parameter explains, or the explanation "
-            f"misses how the mechanism starts from rest.")
+            f"{noise_floor(found.n):.1f}) " + _halves_clause(found))
+
+
+def _baseline_drift_sentence(found, desc: str, n_recordings: int) -> str:
+    """The explanation of an "unexplained" verdict whose baseline fits the recordings as a whole
+    but fails the time-split test."""
+    return (f"Unexplained: the baseline ({desc}) fits the {n_recordings} recordings as a whole (chi2 "
+            f"{found.chi2_0:.1f} over {found.n} features, within the noise floor {noise_floor(found.n):.1f}) "
+            + _halves_clause(found))
 
 
 def _second_doc(second, first: Fit) -> dict[str, Any] | None:
@@ -312,6 +325,10 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
                   detection_limits=found.limits, next_experiment=found.next_experiment,
                   stationarity=found.stationarity.to_json() if found.stationarity else None)
     w, n = found.selection.winner, found.n
+    drifts = found.stationarity is not None and not found.stationarity.passed
+    if w is None and within_noise(found) and drifts:
+        return Diagnosis("unexplained", None, _baseline_drift_sentence(found, desc, len(measured)), {}, after=None,
+                         held_out_gain=None, best_eval=None, **common)
     if w is None:
         verdict = "none" if within_noise(found) else "unexplained"
         return Diagnosis(verdict, None, _no_effect_sentence(found, desc, len(measured)), {}, after=None,

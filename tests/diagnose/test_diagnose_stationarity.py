@@ -46,3 +46,29 @@ def test_a_static_resistance_change_passes_and_a_gain_drift_it_mimics_fails():
     assert not drift.passed and drift.statistic > 3 * drift.floor
     doc = drift.to_json()
     assert doc["passed"] is False and set(doc["per_record"]) == {"run-0", "run-1"}
+
+
+def _verdict_of(chi2_0: float, stationarity):
+    from mgs_mj.diagnose import Search
+    from mgs_mj.diagnose.evaluate import Evaluation
+    from mgs_mj.diagnose.fit import select
+    from mgs_mj.diagnose.verdict import make_diagnosis
+
+    base, n = Params.nominal(), 80
+    ev0 = Evaluation({}, (), Model(base), [], [])
+    found = Search(ev0, chi2_0, n, {"summary": "the pulse waveform"}, [], [], select([], chi2_0, n),
+                   {"chi2": chi2_0}, None, 0, stationarity=stationarity)
+    return make_diagnosis(found, "hybrid", base, [], [], [], 0.0)
+
+
+def test_a_baseline_that_fits_as_a_whole_but_not_half_by_half_is_not_none():
+    from mgs_mj.diagnose.stationarity import Stationarity
+
+    steady = Stationarity(30.0, 40, {"run-0": (30.0, 40)})
+    drifting = Stationarity(400.0, 40, {"run-0": (100.0, 20), "run-1": (300.0, 20)})
+    assert _verdict_of(70.0, steady).verdict == "none"
+    d = _verdict_of(70.0, drifting)
+    assert d.verdict == "unexplained" and d.effect is None
+    assert "not their first and second halves alike" in d.explanation and "run-1" in d.explanation
+    assert d.to_json()["stationarity"]["passed"] is False
+    assert _verdict_of(300.0, steady).verdict == "unexplained"  # a misfit is never "none"
