@@ -249,14 +249,15 @@ def _no_effect_sentence(found, desc: str, n_recordings: int) -> str:
 def _closest_doc(found, base: Params) -> list[dict[str, Any]]:
     """The explanation that came closest but does not fit within the noise floor: the
     detected first effect, and the second on top when one was added, each with its
-    parameters, chi^2 and prior penalty."""
+    parameters, the chi^2 of the explanation up to it (the second's: the whole explanation's,
+    after any refit of the first) and its prior penalty."""
     w, s = found.selection.winner, found.second
     first = w if s is None or s.first_refit is None else s.first_refit
     out = [{**_rival_doc(w.effect.id, param_doc(first, base)), "chi2": w.chi2, "prior_penalty": w.prior,
             "implausible": w.implausible or None}]
     if s is not None and s.fit is not None:
         f = s.fit
-        out.append({**_rival_doc(f.effect.id, param_doc(f, w.best.model.params)), "chi2": f.chi2,
+        out.append({**_rival_doc(f.effect.id, param_doc(f, w.best.model.params)), "chi2": s.final.chi2,
                     "prior_penalty": f.prior, "implausible": f.implausible or None})
     return out
 
@@ -311,7 +312,9 @@ def _second_doc(second, first: Fit) -> dict[str, Any] | None:
     f = second.fit
     return {"effect": f.effect.id if f else None,
             "parameters": param_doc(f, first.best.model.params) if f else None,
-            "held_out_gain": f.held_out_gain if f else None, "chi2": f.chi2 if f else None,
+            "held_out_gain": f.held_out_gain if f else None,
+            "chi2": second.final.chi2 if f else None,  # the whole explanation's (after any refit)
+            "chi2_before_refit": f.chi2 if f else None,
             "implausible": (f.implausible or None) if f else None, "reason": second.reason, "tried": second.tried}
 
 
