@@ -93,7 +93,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
 
 
 def _time_split(explained: Evaluation, measured: Sequence, recordings: Sequence[Recording],
-                steps: tuple[float, float]) -> Stationarity:
+                steps: tuple[float | None, float]) -> Stationarity:
     """The time-split test (:mod:`.stationarity`) of the evaluated model ``explained``."""
     recorded = [(m.spec, rec.v_load_V, float(rec.t_s[0])) for m, rec in zip(measured, recordings, strict=True)]
     return time_split(recorded, explained.model, steps)

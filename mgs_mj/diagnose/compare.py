@@ -161,11 +161,17 @@ def simulate_record(spec: RecordSpec, model: Model,
     return res.v_load
 
 
+def with_noise(spec: RecordSpec, v_sim: np.ndarray) -> np.ndarray:
+    """A simulated voltage [V] with the recording's white noise added (its seed: the same
+    noise for every simulation of this recording)."""
+    if spec.sigma_v <= 0:
+        return v_sim
+    return v_sim + np.random.default_rng(spec.seed).normal(0.0, spec.sigma_v, v_sim.size)
+
+
 def sim_features(spec: RecordSpec, v_sim: np.ndarray) -> VoltageFeatures:
     """Measure a simulated voltage like the recording: its noise added, its threshold used."""
-    rng = np.random.default_rng(spec.seed)
-    v = v_sim + rng.normal(0.0, spec.sigma_v, v_sim.size) if spec.sigma_v > 0 else v_sim
-    return voltage_features(v, spec.rate_hz, spec.load_ohm, sigma_v=spec.sigma_v,
+    return voltage_features(with_noise(spec, v_sim), spec.rate_hz, spec.load_ohm, sigma_v=spec.sigma_v,
                             threshold_v=spec.threshold_v)
 
 

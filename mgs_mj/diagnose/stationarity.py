@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import RecordSpec, cap, simulate_record
+from mgs_mj.diagnose.compare import RecordSpec, cap, simulate_record, with_noise
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.features import Feature, voltage_features
 from mgs_mj.diagnose.fit import noise_floor
@@ -99,15 +99,12 @@ class Stationarity:
 
 
 def time_split(recorded: Sequence[tuple[RecordSpec, np.ndarray, float]], model: Model,
-               steps: tuple[float, float]) -> Stationarity:
+               steps: tuple[float | None, float]) -> Stationarity:
     """The time-split test of ``model`` on ``recorded`` = [(spec, recorded voltage [V], its
     first sample's time [s])], simulated with ``steps``
     (rigid step, rotor sub-step [s]). The simulation's noise is the recording's, as in the fit."""
     per = {}
     for spec, v_rec, t_first in recorded:
-        v_sim = simulate_record(spec, model, steps)
-        rng = np.random.default_rng(spec.seed)
-        if spec.sigma_v > 0:
-            v_sim = v_sim + rng.normal(0.0, spec.sigma_v, v_sim.size)
+        v_sim = with_noise(spec, simulate_record(spec, model, steps))
         per[spec.name] = split_statistic(halves(v_rec, spec, t_first), halves(v_sim, spec, 0.0))
     return Stationarity(float(sum(d for d, _ in per.values())), int(sum(m for _, m in per.values())), per)

@@ -262,11 +262,16 @@ def _closest_doc(found, base: Params) -> list[dict[str, Any]]:
     return out
 
 
+def _closest_names(closest: list[dict[str, Any]]) -> str:
+    """The closest explanation's effects in words, each with its id and parameters, joined by "plus"."""
+    return " plus ".join(f"{c['name']} ({c['id']}: {fmt_params(c['parameters'])})" for c in closest)
+
+
 def _short_sentence(found, desc: str, n_recordings: int, closest: list[dict[str, Any]]) -> str:
     """The explanation of an "unexplained" verdict whose closest explanation was detected and
     confirmed but, with the paper's measurements counted as data, still misfits."""
     chi2, prior = explanation_misfit(found)
-    names = " plus ".join(f"{c['name']} ({c['id']}: {fmt_params(c['parameters'])})" for c in closest)
+    names = _closest_names(closest)
     needs = "; ".join(c["implausible"] for c in closest if c["implausible"])
     return (f"Unexplained misfit: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 "
             f"{found.chi2_0:.1f} over {found.n} features, mostly in {found.located['summary']}). The closest "
@@ -290,7 +295,7 @@ def _drift_sentence(found, desc: str, n_recordings: int, closest: list[dict[str,
     """The explanation of an "unexplained" verdict whose explanation fits the recordings as a
     whole but fails the time-split test (:mod:`.stationarity`)."""
     chi2, prior = explanation_misfit(found)
-    names = " plus ".join(f"{c['name']} ({c['id']}: {fmt_params(c['parameters'])})" for c in closest)
+    names = _closest_names(closest)
     return (f"Unexplained misfit: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 "
             f"{found.chi2_0:.1f} over {found.n} features, mostly in {found.located['summary']}). {names} fits "
             f"them as a whole (chi2 {chi2:.1f}, prior penalty {prior:.1f}, within the noise floor "

@@ -17,7 +17,9 @@ Where each term lives (one place each):
 * ``b_m``: the damping of the MJCF joint ``weight_hinge`` (from Params, by ``load_model``);
 * ``T_c`` and the ratchet reaction ``tau_s / eta1``: MuJoCo's friction constraint on
   ``weight_hinge``, given each step the band of
-  :func:`mgs_mj.physics.rectifier.ratchet_band` (through :func:`mgs_mj.physics.step.weight_band`).
+  :func:`mgs_mj.physics.rectifier.ratchet_band` (through :func:`mgs_mj.physics.step.weight_band`);
+* the extension ``b_m2`` (a speed-squared drag -b_m2 phid |phid|, not in eq. (5)): added to that
+  band's bias by :func:`mgs_mj.physics.step.weight_drag`.
 
 The scipy reference (:mod:`mgs_mj.sim.reference`) writes eq. (5) out again on purpose:
 it is the independent check of this split.
