@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 DAMPING_MODELS = ("hybrid", "viscous")
-EXTENSION_FIELDS = ("L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym", "b_m2_Nms2")
+EXTENSION_FIELDS = ("L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym", "b_m2_Nms2", "T_r_Nm")
 """Params fields beyond the paper's model (0 reproduces the paper's), see :class:`Params`."""
 
 
@@ -53,7 +53,10 @@ class Params:
         detent_asym: well-to-well detent imbalance e, T_d = -T_D (1 + e cos p alpha)
             sin 2 p alpha (manufacturing imperfection, Section III A) [-];
         b_m2_Nms2: speed-squared drag on the oscillating weight (air drag on the
-            sector, or a bearing whose loss grows with speed), T = -b_m2 phid |phid| [N m s^2].
+            sector, or a bearing whose loss grows with speed), T = -b_m2 phid |phid| [N m s^2];
+        T_r_Nm: dry friction of the ratchet while it winds the spring (the pawl on its
+            wheel, the barrel's bearing) [N m]: it acts on the weight only against an edge,
+            moving into it (the rectifier's winding mode, docs/model.md section 7).
     """
 
     m_kg: float
@@ -81,6 +84,7 @@ class Params:
     T_cgt_Nm: float = 0.0
     detent_asym: float = 0.0
     b_m2_Nms2: float = 0.0
+    T_r_Nm: float = 0.0
 
     # ---- construction -------------------------------------------------------------
     @classmethod

@@ -125,6 +125,8 @@ class Effect:
         place: where it acts (a body, the rectifier, the circuit, the IMU mounting) and
         form: what form it takes there (dry friction, viscous damping, ...): set by the
             effect grammar (:mod:`.grammar`) from the entry's cell; "" outside it.
+        mode: the mechanism's mode it acts in, as a clause ("while it winds the spring"),
+            "" when it acts in every mode (see :data:`.grammar.MODES`).
     """
 
     id: str
@@ -137,6 +139,7 @@ class Effect:
     grid: int = 0
     place: str = ""
     form: str = ""
+    mode: str = ""
 
     @property
     def grid_points(self) -> int:
@@ -161,9 +164,12 @@ class Effect:
 
     @property
     def plain(self) -> str:
-        """Its plain-language name built from place and form ("speed-squared drag on the rotor");
+        """Its plain-language name built from place, form and mode ("speed-squared drag on the
+        rotor", "dry (Coulomb) friction on the ratchet rectifier while it winds the spring");
         the title outside the grammar."""
-        return f"{self.form} on the {self.place}" if self.place else self.title
+        if not self.place:
+            return self.title
+        return f"{self.form} on the {self.place}" + (f" {self.mode}" if self.mode else "")
 
     def line(self) -> str:
         """One line for ``mgs-mj effects``."""

@@ -5,12 +5,19 @@
   oscillating weight, the spring barrel, the rotor), derived from the model file, plus
   the places that are not bodies: the ratchet rectifier between weight and barrel, the
   electrical circuit, the IMU's mounting.
+* :data:`MODES`: the mechanism's modes, from its state in :mod:`mgs_mj.physics` (the
+  rectifier's window: the weight free inside the deadband or winding the spring against an
+  edge, :func:`~mgs_mj.physics.rectifier.advance_window`; the jump detector: the rotor held
+  in its detent well or releasing, :func:`~mgs_mj.physics.jumps.update_jump`), and
+  :data:`PLACE_MODES`, the modes in which each place moves (so in which a loss there can act):
+  a term can act in every mode of its place or in one of them only.
 * :data:`FORMS`: families of friction, damping, stiffness, inertia, coupling and
   imperfection a tribology or electrical-machines text lists.
-* :data:`CELLS`: the (place, form) pairs the simulator can realise, each mapped onto a
+* :data:`CELLS`: the (place, form, mode) triples the simulator can realise, each mapped onto a
   :class:`~mgs_mj.params.Params` field (so it is simulated by the testbench with its own
   energy bookkeeping in the audit; ``b_m2_Nms2``, the weight's speed-squared drag, is a
-  term the paper's model does not have), with its unit, bounds and typical size. A cell is
+  term the paper's model does not have, nor ``T_r_Nm``, the rectifier's dry friction in its
+  winding mode only), with its unit, bounds and typical size. A cell is
   realised by a hand-written catalogue entry (:mod:`.effects`, the same id, its
   well-sourced name and signature) when there is one, else generated here with a
   plain-language name built from place and form ("viscous damping on the rotor").
@@ -33,6 +40,20 @@ BODY_PLACES = {"weight": "oscillating weight", "barrel": "spring barrel", "rotor
 """Plain names of the model's hinged bodies (another body is named by its MJCF name)."""
 OTHER_PLACES = {"rectifier": "ratchet rectifier", "circuit": "circuit", "imu": "IMU mounting"}
 """Places that are not bodies: the weight-to-barrel coupling, the coil and load, the sensor."""
+
+MODES = {
+    "free": "while the weight swings free in the deadband",
+    "winding": "while it winds the spring",
+    "held": "while the rotor is held in its detent well",
+    "releasing": "while the spring releases",
+}
+"""Mode id -> the clause a candidate's name takes when it acts in that mode only."""
+PLACE_MODES = {"weight": ("free", "winding"), "barrel": ("winding",), "rotor": ("held", "releasing"),
+               "rectifier": ("winding",), "circuit": ("releasing",), "imu": ("free", "winding")}
+"""The modes in which each place moves or carries current: the barrel turns, and the ratchet
+drives it, only while the weight winds the spring against an edge; the rotor turns, and the
+coil carries current, only while the spring releases (held in its well between releases, it
+only creeps); the weight and the IMU move in every mode."""
 
 FORMS = {
     "coulomb": "dry (Coulomb) friction", "viscous": "viscous damping", "quadratic": "speed-squared drag",
@@ -58,10 +79,12 @@ def places() -> dict[str, str]:
 
 @dataclasses.dataclass(frozen=True)
 class Cell:
-    """One realisable (place, form) pair.
+    """One realisable (place, form, mode) triple.
 
     Attributes:
         place, form: ids in :func:`places` and :data:`FORMS`.
+        mode: a mode id of :data:`PLACE_MODES` ``[place]`` when the term acts in that mode
+            only; "" when in every mode of the place.
         id: the candidate's id (a catalogue id when a hand-written entry realises it).
         level: where it shows (see :data:`.effects.LEVELS`).
         params: its fitted parameters (unused when a catalogue entry realises it).
@@ -74,6 +97,7 @@ class Cell:
     level: str = "both"
     params: tuple[EffectParam, ...] = ()
     signature: str = ""
+    mode: str = ""
 
 
 def _rel(name: str, unit: str, lo: float = 0.5, hi: float = 2.0) -> tuple[EffectParam, ...]:
@@ -101,19 +125,25 @@ CELLS: tuple[Cell, ...] = (
          (EffectParam("b_m2_Nms2", "N m s^2", 0.0, 2e-6, 2e-7, 2e-8),),
          "a loss that grows with the square of the weight's speed (air drag on the sector, a bearing): "
          "the pulse rate falls most at fast, large swings and hardly at slow ones; waveform unchanged"),
+    Cell("rectifier", "coulomb", "ratchet_coulomb", "excitation",
+         (EffectParam("T_r_Nm", "N m", 0.0, 1.5e-4, 2e-5, 2e-6),),
+         "the weight must push harder to wind the spring (the pawl on its wheel, the barrel's bearing), "
+         "but swings as freely as before inside the deadband: fewer pulses at every drive, no new "
+         "excitation threshold for the swing itself; waveform unchanged", mode="winding"),
 )
 
 
 def _plain(cell: Cell) -> tuple[str, str, str]:
-    """(place name, form name, "form on the place") of a cell."""
+    """(place name, form name, "form on the place[ while in its mode]") of a cell."""
     place, form = places()[cell.place], FORMS[cell.form]
-    return place, form, f"{form} on the {place}"
+    return place, form, f"{form} on the {place}" + (f" {MODES[cell.mode]}" if cell.mode else "")
 
 
 def _generated(cell: Cell) -> Effect:
     place, form, name = _plain(cell)
     return Effect(cell.id, name + " (generated from the effect grammar)", cell.level, cell.params, cell.signature,
-                  "the effect grammar (place x form); not singled out by the paper", place=place, form=form)
+                  "the effect grammar (place x form); not singled out by the paper", place=place, form=form,
+                  mode=MODES[cell.mode] if cell.mode else "")
 
 
 def _stand_in(cell: Cell, named: Effect) -> Effect:

@@ -124,13 +124,13 @@ class Diagnosis:
 
 def _effect_info(effect_id: str) -> dict[str, str]:
     e = by_id(effect_id)
-    return {"title": e.title, "name": e.plain, "place": e.place, "form": e.form, "level": e.level,
+    return {"title": e.title, "name": e.plain, "place": e.place, "form": e.form, "mode": e.mode, "level": e.level,
             "signature": e.signature, "source": e.source}
 
 
 def _rival_doc(effect_id: str, params: dict[str, dict[str, Any]]) -> dict[str, Any]:
     e = by_id(effect_id)
-    return {"id": e.id, "name": e.plain, "place": e.place, "form": e.form, "parameters": params}
+    return {"id": e.id, "name": e.plain, "place": e.place, "form": e.form, "mode": e.mode, "parameters": params}
 
 
 def _noise_summary(m: Measured) -> dict[str, Any]:

@@ -1,8 +1,8 @@
 """The energy audit of a run (docs/model.md, section 11), from the mechanism state.
 
-Work of the inertial load on the weight = weight viscous, Coulomb and speed-squared losses + rotor
-losses + coil and load energy + change in stored energy (weight kinetic, spring,
-rotor kinetic and detent). Two coupling terms are reported but kept out of the
+Work of the inertial load on the weight = weight viscous, Coulomb and speed-squared losses + the
+ratchet's friction while it winds + rotor losses + coil and load energy + change in stored
+energy (weight kinetic, spring, rotor kinetic and detent). Two coupling terms are reported but kept out of the
 balance, so any coupling error shows in ``closure_rel``: ``ratchet_J`` (the work the
 weight did on the ratchet, from MuJoCo's constraint torque) and ``spring_in_J`` (the
 work the rectifier did on the spring, from the rotor integration).
@@ -21,14 +21,14 @@ def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
     e_spring = spring_energy(S[layout.S_BETA], S[layout.S_ALPHA], P[layout.P_K], P[layout.P_ETA2])
     e_rotor = rotor_energy(S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], P)
     stored = ke_w + e_spring + e_rotor
-    mech = S[layout.S_EWV] + S[layout.S_EWC] + S[layout.S_EWQ] + S[layout.S_ERV]
+    mech = S[layout.S_EWV] + S[layout.S_EWC] + S[layout.S_EWQ] + S[layout.S_ERF] + S[layout.S_ERV]
     w_in = S[layout.S_WIN]
     residual = w_in - (mech + S[layout.S_ELOAD] + S[layout.S_ECOIL] + stored)
     return {
         "work_in_J": float(w_in), "load_J": float(S[layout.S_ELOAD]), "coil_J": float(S[layout.S_ECOIL]),
         "mechanical_losses_J": float(mech), "stored_change_J": float(stored),
         "weight_viscous_J": float(S[layout.S_EWV]), "weight_coulomb_J": float(S[layout.S_EWC]),
-        "weight_quadratic_J": float(S[layout.S_EWQ]),
+        "weight_quadratic_J": float(S[layout.S_EWQ]), "ratchet_friction_J": float(S[layout.S_ERF]),
         "rotor_viscous_J": float(S[layout.S_ERV]), "ratchet_J": float(S[layout.S_WRAT]),
         "spring_in_J": float(S[layout.S_WSPR]),
         "closure_rel": float(abs(residual) / w_in) if w_in > 0 else 0.0,

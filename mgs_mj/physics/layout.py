@@ -34,12 +34,13 @@ PARAM_SLOTS = (
     "R_l_ohm",                                # load, eq. (14)
     "rotor_substep_s", "voltage_dt_s",        # rotor sub-step while it runs, load-voltage sample interval
     "L_coil_H", "b_gt2_Nms2", "T_cgt_Nm", "detent_asym",  # extensions: coil L, quadratic and Coulomb
-    "b_m2_Nms2",                              # rotor drag, detent imbalance, quadratic weight drag
+    "b_m2_Nms2", "T_r_Nm",                    # rotor drag, detent imbalance, quadratic weight drag,
+                                              # the ratchet's dry friction while it winds
 )
 (P_M, P_L, P_J, P_BM, P_TC, P_DB, P_ETA1, P_K, P_IGT, P_POLES, P_PHI, P_TD, P_RC, P_ETA2, P_BGT, P_RL, P_H,
- P_VDT, P_LC, P_BGT2, P_TCGT, P_DASYM, P_BM2) = slots(PARAM_SLOTS, """m_kg L_m J_kg_m2 b_m_Nms T_c_Nm deadband_rad
+ P_VDT, P_LC, P_BGT2, P_TCGT, P_DASYM, P_BM2, P_TR) = slots(PARAM_SLOTS, """m_kg L_m J_kg_m2 b_m_Nms T_c_Nm deadband_rad
     eta1 k_Nm_per_rad I_gt_kg_m2 pole_pairs Phi_max_Vs T_D_Nm R_c_ohm eta2 b_gt_Nms R_l_ohm rotor_substep_s
-    voltage_dt_s L_coil_H b_gt2_Nms2 T_cgt_Nm detent_asym b_m2_Nms2""")
+    voltage_dt_s L_coil_H b_gt2_Nms2 T_cgt_Nm detent_asym b_m2_Nms2 T_r_Nm""")
 P_SIZE = len(PARAM_SLOTS)
 
 # ---- state vector S (SI) --------------------------------------------------------------
@@ -49,10 +50,11 @@ STATE_SLOTS = (
     "beta_rad",                               # spring's rectifier-side end (never decreases)
     "alpha_rad", "alphad_rad_s",              # rotor angle and rate
     # energy audit accumulators [J]: work of the inertial load on the weight, electrical energy
-    # in R_l and R_c, rotor viscous loss, weight viscous, Coulomb and speed-squared losses, work
-    # the weight does on the ratchet, work the rectifier does on the spring (integral of tau_s dbeta)
+    # in R_l and R_c, rotor viscous loss, weight viscous, Coulomb and speed-squared losses, the
+    # ratchet's friction loss, work the weight does on the ratchet, work the rectifier does on the
+    # spring (integral of tau_s dbeta)
     "work_in_J", "load_J", "coil_J", "rotor_viscous_J", "weight_viscous_J", "weight_coulomb_J",
-    "weight_quadratic_J", "ratchet_J", "spring_in_J",
+    "weight_quadratic_J", "ratchet_friction_J", "ratchet_J", "spring_in_J",
     # jump detector: 1 while a jump runs, the detent well the rotor rests in [rad], the jump's
     # start time [s], load energy and spring work then [J], time the rotor has been quiet
     # during it [s], its peak |alphad| [rad/s], jumps logged
@@ -66,10 +68,11 @@ STATE_SLOTS = (
     "coil_A",                                 # coil current (a state only with coil inductance)
     "fail", "fail_t_s",                       # guard tripped (FAIL_*) and when
 )
-(S_T, S_PHI, S_C, S_EDGE, S_BETA, S_ALPHA, S_ALPHAD, S_WIN, S_ELOAD, S_ECOIL, S_ERV, S_EWV, S_EWC, S_EWQ, S_WRAT,
+(S_T, S_PHI, S_C, S_EDGE, S_BETA, S_ALPHA, S_ALPHAD, S_WIN, S_ELOAD, S_ECOIL, S_ERV, S_EWV, S_EWC, S_EWQ, S_ERF, S_WRAT,
  S_WSPR, S_INJ, S_WELL, S_JT0, S_JE0, S_JW0, S_QUIET, S_JPEAK, S_NJ, S_NEXTV, S_VBASE, S_PHID, S_DPHI, S_I, S_FAIL,
  S_FAIL_T) = slots(STATE_SLOTS, """t_s phi_rad window_c_rad edge beta_rad alpha_rad alphad_rad_s work_in_J load_J
-    coil_J rotor_viscous_J weight_viscous_J weight_coulomb_J weight_quadratic_J ratchet_J spring_in_J in_jump
+    coil_J rotor_viscous_J weight_viscous_J weight_coulomb_J weight_quadratic_J ratchet_friction_J ratchet_J
+    spring_in_J in_jump
     well_rad jump_t0_s
     jump_load0_J jump_spring0_J quiet_s jump_peak_rad_s n_jumps next_v v_base phid_rad_s dphi_rad coil_A fail
     fail_t_s""")
@@ -124,7 +127,7 @@ def pack_params(params: Params, load_ohm: float, rotor_substep_s: float,
     P[P_H] = rotor_substep_s
     P[P_VDT] = voltage_dt_s
     P[P_LC], P[P_BGT2], P[P_TCGT] = params.L_coil_H, params.b_gt2_Nms2, params.T_cgt_Nm
-    P[P_DASYM], P[P_BM2] = params.detent_asym, params.b_m2_Nms2
+    P[P_DASYM], P[P_BM2], P[P_TR] = params.detent_asym, params.b_m2_Nms2, params.T_r_Nm
     return P
 
 

@@ -4,7 +4,8 @@ The rigid-body integrator (MuJoCo, or anything else) moves the weight over a ste
 of dt; :func:`mechanism_step` then
 
 1. books the step's work: the inertial load's work on the weight, the weight's
-   viscous and Coulomb losses, and the work the weight did on the ratchet;
+   viscous and Coulomb losses, and the work the weight did on the ratchet (and the
+   ratchet's own friction loss while it winds, an extension);
 2. moves the backlash window and winds the spring by the motion beyond an edge
    (:func:`~mgs_mj.physics.rectifier.advance_window`);
 3. integrates the rotor, eq. (12), over the same dt in RK4 sub-steps of at most
@@ -49,6 +50,7 @@ from mgs_mj.physics.layout import (
     P_RL,
     P_TC,
     P_TCGT,
+    P_TR,
     P_VDT,
     QUIET_ROTOR_RAD_S,
     QUIET_SUBSTEP_S,
@@ -60,6 +62,7 @@ from mgs_mj.physics.layout import (
     S_ECOIL,
     S_EDGE,
     S_ELOAD,
+    S_ERF,
     S_ERV,
     S_EWC,
     S_EWQ,
@@ -77,7 +80,7 @@ from mgs_mj.physics.layout import (
     S_WRAT,
     S_WSPR,
 )
-from mgs_mj.physics.rectifier import advance_window, ratchet_band
+from mgs_mj.physics.rectifier import advance_window, ratchet_band, ratchet_friction_loss
 from mgs_mj.physics.spring import spring_torque
 
 
@@ -93,7 +96,7 @@ def weight_band(S, P):
     """(bias torque, friction loss) [N m] the weight's hinge needs for the next step: the
     ratchet band's bias plus the weight's speed-squared drag, and the band's friction."""
     tau_s = spring_torque(S[S_BETA], S[S_ALPHA], P[P_K], P[P_ETA2])
-    bias, fl = ratchet_band(S[S_EDGE], tau_s, P[P_TC], P[P_ETA1])
+    bias, fl = ratchet_band(S[S_EDGE], tau_s, P[P_TC], P[P_ETA1], P[P_TR])
     return bias + weight_drag(S, P), fl
 
 
@@ -126,6 +129,7 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
     S[S_PHI], S[S_PHID], S[S_DPHI] = phi, phid, dphi
 
     c, edge, dbeta = advance_window(S[S_C], phi, P[P_DB], P[P_ETA1])
+    S[S_ERF] += ratchet_friction_loss(S[S_EDGE], edge, dbeta, P[P_ETA1], P[P_TR])
     S[S_C], S[S_EDGE] = c, edge
 
     quiet = S[S_INJ] == 0.0 and abs(S[S_ALPHAD]) < QUIET_ROTOR_RAD_S

@@ -4,7 +4,7 @@ generated candidates that the testbench simulates with a closed energy audit."""
 import pytest
 
 from mgs_mj.diagnose.effects import CATALOGUE, LEVELS
-from mgs_mj.diagnose.grammar import CELLS, FORMS, by_id, candidates, cell_of, model_bodies, places
+from mgs_mj.diagnose.grammar import CELLS, FORMS, MODES, PLACE_MODES, by_id, candidates, cell_of, model_bodies, places
 from mgs_mj.diagnose.priors import prior_z
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params
@@ -17,6 +17,16 @@ def test_places_are_the_models_hinged_bodies_plus_rectifier_circuit_and_imu():
     assert {"rectifier", "circuit", "imu"} <= set(places())
     for c in CELLS:
         assert c.place in places() and c.form in FORMS
+        assert c.mode == "" or c.mode in PLACE_MODES[c.place]
+
+
+def test_every_place_moves_in_some_of_the_mechanisms_modes_and_a_mode_cell_says_so_in_its_name():
+    assert set(PLACE_MODES) == set(places())
+    assert {m for ms in PLACE_MODES.values() for m in ms} == set(MODES)
+    e = by_id("ratchet_coulomb")
+    assert e.plain == "dry (Coulomb) friction on the ratchet rectifier while it winds the spring"
+    assert cell_of("ratchet_coulomb") != cell_of("weight_coulomb")
+    assert by_id("weight_coulomb").mode == ""  # the bearing's friction acts in every mode
 
 
 def test_the_catalogue_entries_are_named_members_of_the_grammar_with_the_same_ids():
@@ -58,7 +68,7 @@ def test_leave_one_out_drops_the_named_entry_but_keeps_its_cell():
 
 
 @pytest.mark.parametrize("effect_id", ["rotor_viscous", "coil_resistance", "rotor_inertia", "weight_inertia",
-                                       "weight_eccentricity"])
+                                       "weight_eccentricity", "weight_quadratic_drag", "ratchet_coulomb"])
 def test_every_generated_candidate_changes_the_simulation_and_the_audit_closes(effect_id):
     base = Params.nominal()
     e = by_id(effect_id)

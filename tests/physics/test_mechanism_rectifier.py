@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from mgs_mj.physics.rectifier import advance_window, ratchet_band
+from mgs_mj.physics.rectifier import advance_window, ratchet_band, ratchet_friction_loss
 
 D = math.radians(10.0)
 ETA1 = 28 / 45
@@ -51,3 +51,18 @@ def test_edge_band_is_asymmetric_and_symmetric_inside():
         assert math.isclose(away, edge * T_c)                    # leaving: Coulomb only
     assert ratchet_band(0.0, tau_s, T_c, ETA1) == (0.0, T_c)
     assert ratchet_band(1.0, -1.0, T_c, ETA1) == (0.0, T_c)  # a slack spring pulls nothing
+
+
+def test_ratchet_friction_acts_only_while_winding_and_is_booked_only_then():
+    """T_r widens the band only against an edge, into it (the winding mode); its loss is T_r
+    times the motion beyond the edge, and only for a step that started against that edge."""
+    T_c, tau_s, T_r = 7.5e-5, 4e-5, 2e-5
+    for edge in (1.0, -1.0):
+        bias, fl = ratchet_band(edge, tau_s, T_c, ETA1, T_r)
+        assert math.isclose(bias - edge * fl, -edge * (T_c + tau_s / ETA1 + T_r))
+        assert math.isclose(bias + edge * fl, edge * T_c)
+    assert ratchet_band(0.0, tau_s, T_c, ETA1, T_r) == (0.0, T_c)
+    dbeta = 0.01
+    assert math.isclose(ratchet_friction_loss(1.0, 1.0, dbeta, ETA1, T_r), T_r * ETA1 * dbeta)
+    assert ratchet_friction_loss(0.0, 1.0, dbeta, ETA1, T_r) == 0.0   # arrived this step: band had no T_r
+    assert ratchet_friction_loss(1.0, 0.0, 0.0, ETA1, T_r) == 0.0     # left the edge

@@ -15,7 +15,8 @@ AMPS = (12.5, 18.0, 25.0)
 
 
 @pytest.mark.parametrize("extension", [{"T_cgt_Nm": 1.42e-6}, {"T_cgt_Nm": 5e-6}, {"b_gt2_Nms2": 3e-11},
-                                       {"L_coil_H": 0.5}, {"detent_asym": 0.5}, {"b_m2_Nms2": 1e-6}])
+                                       {"L_coil_H": 0.5}, {"detent_asym": 0.5}, {"b_m2_Nms2": 1e-6},
+                                       {"T_r_Nm": 3e-5}])
 def test_energy_audit_closes_with_the_model_extensions(extension):
     # the rotor dry friction's smoothed law is a stiff damper at rest: one quiet RK4 step
     # of 5e-4 s across it chattered and the audit was 7 % off at 1.25 Hz / 18 deg / 550 ohm
@@ -58,6 +59,23 @@ def test_weight_speed_squared_drag_dissipates_its_closed_form_and_converges():
     assert res.audit["weight_quadratic_J"] == pytest.approx(loss, rel=0.02)
     assert res.audit["weight_quadratic_J"] > 0.1 * res.audit["weight_coulomb_J"]
     assert res.mean_power_W < 0.97 * run(exc, Params.nominal(), 550.0, 12.0).mean_power_W
+    fine = run(exc, p, 550.0, 12.0, timestep=res.timestep / 4, rotor_substep=2.5e-5 / 4)
+    assert fine.n_jumps == res.n_jumps and fine.mean_power_W == pytest.approx(res.mean_power_W, rel=0.01)
+
+
+def test_ratchet_friction_is_what_the_weight_loses_to_the_ratchet_beyond_the_spring_and_converges():
+    """The ratchet's dry friction T_r while it winds: the weight's work on the ratchet (from
+    MuJoCo's constraint torque) exceeds the spring's input by the booked friction loss (T_r times
+    the motion beyond the edge); it costs power and the pulse rate, and gives the same power and
+    jumps under a 4x finer step."""
+    p = Params.nominal().replace(T_r_Nm=3e-5)
+    exc = BenchExcitation(1.5, 25.0)
+    res = run(exc, p, 550.0, 12.0)
+    a = res.audit
+    assert a["ratchet_friction_J"] > 0.05 * a["spring_in_J"]
+    assert a["ratchet_J"] - a["spring_in_J"] == pytest.approx(a["ratchet_friction_J"], rel=0.03)
+    base = run(exc, Params.nominal(), 550.0, 12.0)
+    assert res.mean_power_W < 0.95 * base.mean_power_W and res.n_jumps < base.n_jumps
     fine = run(exc, p, 550.0, 12.0, timestep=res.timestep / 4, rotor_substep=2.5e-5 / 4)
     assert fine.n_jumps == res.n_jumps and fine.mean_power_W == pytest.approx(res.mean_power_W, rel=0.01)
 
