@@ -32,7 +32,8 @@ from mgs_mj.motion.gait_stats import (
 from mgs_mj.params import Params
 from mgs_mj.sim.simulate import run
 
-UNITS = {"stride_hz": "Hz", "swing_deg": "deg", "acc1": "m/s2", "acc2": "m/s2", "dominant": "m/s2"}
+UNITS = {"stride_hz": "Hz", "swing_deg": "deg", "acc1": "m/s2", "acc2": "m/s2", "swing_cv": "-", "centre_deg": "deg",
+         "dominant": "m/s2"}
 
 
 def main() -> None:
@@ -54,10 +55,12 @@ def main() -> None:
     print(f"fast walk with the slow walk's swing (x{slow / fast:.2f}): dominant {np.median(alt):.2f} "
           f"({min(alt):.2f}-{max(alt):.2f}) m/s2")
     print("\npsi, the in-plane specific force's direction in the housing frame (what turns the weight; gravity "
-          "restored for the real clips), median over clips/subjects [deg]:")
-    print(f"{'source':28s} | amplitude | rms below 0.75 x stride | rms above 3.5 x stride")
+          "restored for the real clips), median (min-max) over clips/subjects [deg]:")
+    heads = ("amplitude", "rms < 0.75 x stride", "rms > 3.5 x stride", "rms 0.75-3.5 x stride", "amplitude, detrended")
+    print(f"{'source':28s} | " + " | ".join(h.ljust(20) for h in heads))
     for source, d in driver_table(args.subjects, args.seed).items():
-        print(f"{source:28s} | {d[0]:9.1f} | {d[1]:23.1f} | {d[2]:.1f}")
+        print(f"{source:28s} | " + " | ".join(f"{d[0, i]:.1f} ({d[1, i]:.1f}-{d[2, i]:.1f})".ljust(20)
+                                            for i in range(d.shape[1])))
     drift_check()
     print("paper (Section IV C): dominant < 2 m/s2 in general walking at 2.5 and 3.5 mph (extremes 0.2 and 3), "
           "> 10 m/s2 possible jogging at 5.5 mph")

@@ -11,6 +11,8 @@ their gravity-free acceleration is used. Per clip:
 - ``acc1``, ``acc2``: the in-plane (x, y) gravity-free acceleration amplitude at ``stride_hz``
   and at twice it [m/s^2] (the larger of x and y): the arm's tangential swing, and the
   trunk's bounce plus the swing's centripetal part;
+- ``swing_cv``, ``centre_deg``: the swing's stride-to-stride variation, :func:`swing_variation`
+  (the coefficient of variation of its half-swing amplitude [-], the rms of its centre [deg]);
 - ``dominant``: the paper's reading (Section IV C) of the raw accelerometer (with gravity),
   :func:`dominant_amplitude` [m/s^2].
 """
@@ -27,7 +29,7 @@ from mgs_mj.motion.excitation import ImuTable
 
 CLIP_S, CLIP_HZ = 10.0, 10.0
 """Length [s] and rate [Hz] of the real clips, to which the synthetic tables are cut."""
-STATS = ("stride_hz", "swing_deg", "acc1", "acc2")
+STATS = ("stride_hz", "swing_deg", "acc1", "acc2", "swing_cv", "centre_deg")
 """The per-clip statistics of :func:`clip_stats`, in their order."""
 
 
@@ -52,7 +54,35 @@ def clip_stats(acc_lin: np.ndarray, gyro: np.ndarray, rate_hz: float) -> np.ndar
     ok = np.flatnonzero(f >= 0.3)
     k = int(ok[np.argmax(w[ok])])
     k2 = min(2 * k, f.size - 1)
-    return np.array([f[k], math.degrees(w[k] / (2 * math.pi * f[k])), a[k].max(), a[k2].max()])
+    return np.array([f[k], math.degrees(w[k] / (2 * math.pi * f[k])), a[k].max(), a[k2].max(),
+                     *swing_variation(gyro[:, 2], rate_hz, float(f[k]))])
+
+
+def swing_variation(rate_z: np.ndarray, rate_hz: float, stride_hz: float, upsample: int = 10) -> tuple[float, float]:
+    """(CV [-], centre rms [deg]) of the swing about the face normal from stride to stride.
+
+    The swing angle is the rate ``rate_z`` [rad/s] less its mean (a constant gyro bias) integrated,
+    band-passed to 0.15-2.5 x ``stride_hz`` [Hz] (what drifts slower than a few strides is gone:
+    integration and bias drift) and interpolated ``upsample`` times (FFT);
+    its extremes are those between the zero crossings of its part above 0.5 x the stride. For each
+    pair of consecutive extremes (a half swing) the amplitude is half their difference, and at each
+    extreme the centre is (e_prev + 2 e + e_next) / 4 (which cancels an amplitude changing evenly
+    from swing to swing): the CV of the amplitudes and the standard deviation of the centres.
+    """
+    n = rate_z.size
+    ang = np.degrees(np.cumsum(rate_z - rate_z.mean()) / rate_hz)
+    spec = np.fft.rfft(ang - ang.mean())
+    f = np.fft.rfftfreq(n, 1.0 / rate_hz)
+    smooth = np.fft.irfft(np.where((f >= 0.15 * stride_hz) & (f <= 2.5 * stride_hz), spec, 0.0),
+                          n * upsample) * upsample
+    carrier = np.fft.irfft(np.where((f >= 0.5 * stride_hz) & (f <= 2.5 * stride_hz), spec, 0.0), n * upsample)
+    z = np.flatnonzero(np.diff(np.sign(carrier)) != 0)
+    ext = np.array([smooth[i:j + 1][np.argmax(np.abs(carrier[i:j + 1]))]
+                    for i, j in zip(z[:-1], z[1:], strict=True)])
+    if ext.size < 4:
+        return math.nan, math.nan
+    amp = np.abs(np.diff(ext)) / 2.0
+    return float(amp.std() / amp.mean()), float(((ext[:-2] + 2.0 * ext[1:-1] + ext[2:]) / 4.0).std())
 
 
 def real_stats(activity: str) -> np.ndarray:
@@ -92,8 +122,8 @@ at 1.0-1.2 Hz (a jog)."""
 
 def summary(rows: np.ndarray) -> dict[str, tuple[float, float, float]]:
     """{statistic: (median, min, max)} of :data:`STATS` rows."""
-    return {name: (float(np.median(rows[:, i])), float(rows[:, i].min()), float(rows[:, i].max()))
-            for i, name in enumerate(STATS)}
+    spread = _spread(list(rows))
+    return {name: tuple(float(v) for v in spread[:, i]) for i, name in enumerate(STATS)}
 
 
 def calibration_table(subjects: int = 10, seed: int = 0) -> dict[str, dict[str, tuple[float, float, float]]]:
@@ -111,18 +141,26 @@ def calibration_table(subjects: int = 10, seed: int = 0) -> dict[str, dict[str, 
     return out
 
 
+DRIVER = ("amplitude", "slow_rms", "fast_rms", "stride_rms", "amplitude_detrended")
+"""The columns of :func:`driver_stats`, in their order (all in degrees)."""
+
+
 def driver_stats(table: ImuTable, stride_hz: float) -> np.ndarray:
-    """(amplitude [deg], below-stride rms [deg], above-3.5x-stride rms [deg]) of psi, the direction
-    of the in-plane specific force in the housing frame, atan2(f_y, f_x): what turns the weight
-    relative to the housing. The amplitude is sqrt(2) x its standard deviation; the two rms
-    parts are the spectrum's below 0.75 x ``stride_hz`` (slow drift) and above 3.5 x (impacts)."""
+    """:data:`DRIVER` of psi, the direction of the in-plane specific force in the housing frame,
+    atan2(f_y, f_x): what turns the weight relative to the housing [deg]. The amplitude is sqrt(2) x
+    its standard deviation; the rms parts are the spectrum's below 0.75 x ``stride_hz`` (slow
+    drift), above 3.5 x (impacts) and in between (the swing and its first harmonics); the last is
+    the amplitude after psi's linear trend is removed (what a constant gyro bias adds to a
+    gravity-restored clip, ``human.restore_gravity``)."""
     psi = np.degrees(np.unwrap(np.arctan2(table.acc[:, 1], table.acc[:, 0])))
     n = psi.size
     spec = np.abs(np.fft.rfft(psi - psi.mean())) * 2.0 / n
     f = np.fft.rfftfreq(n, 1.0 / table.rate_hz)
     band = lambda ok: float(np.sqrt(np.sum(spec[ok] ** 2) / 2.0))  # noqa: E731
+    trend = np.polyval(np.polyfit(table.t_s, psi, 1), table.t_s)
     return np.array([math.sqrt(2.0) * float(np.std(psi)), band((f > 0) & (f < 0.75 * stride_hz)),
-                     band(f > 3.5 * stride_hz)])
+                     band(f > 3.5 * stride_hz), band((f >= 0.75 * stride_hz) & (f <= 3.5 * stride_hz)),
+                     math.sqrt(2.0) * float(np.std(psi - trend))])
 
 
 def as_recorded(table: ImuTable) -> ImuTable:
@@ -135,20 +173,26 @@ def as_recorded(table: ImuTable) -> ImuTable:
 
 
 def driver_table(subjects: int = 10, seed: int = 0) -> dict[str, np.ndarray]:
-    """{source: (median of :func:`driver_stats` rows)} for the real walking and running clips
-    (gravity restored, ``human.basicmotions``: 10 s) and 10-s synthetic wrist tables."""
+    """{source: (3, len(:data:`DRIVER`)) array: the median, min and max of :func:`driver_stats`} for
+    the real walking and running clips (gravity restored, ``human.basicmotions``: 10 s) and 10-s
+    synthetic wrist tables sampled as the clips are (:func:`as_recorded`) [deg]."""
     out = {}
     for _, activity in CALIBRATION:
         rows = []
         for (_, t), (_, arr) in zip(human.basicmotions(activity),
                                     (s for s in human.read_basicmotions() if s[0] == activity), strict=True):
             rows.append(driver_stats(t, clip_stats(arr[:3].T, arr[3:].T, CLIP_HZ)[0]))
-        out[f"real {activity}"] = np.median(rows, axis=0)
+        out[f"real {activity}"] = _spread(rows)
     for task in human.TREADMILL_MPH:
         sw = [human.subject_swing(human.TREADMILL_MPH[task], s, seed) for s in range(subjects)]
-        out[f"synthetic {task} wrist"] = np.median(
-            [driver_stats(as_recorded(human.arm_swing_imu(s, "wrist", CLIP_S)), s.cadence_hz) for s in sw], axis=0)
+        out[f"synthetic {task} wrist"] = _spread(
+            [driver_stats(as_recorded(human.arm_swing_imu(s, "wrist", CLIP_S)), s.cadence_hz) for s in sw])
     return out
+
+
+def _spread(rows: list[np.ndarray]) -> np.ndarray:
+    """Rows' (median, min, max) per column, shape (3, columns)."""
+    return np.stack([np.median(rows, axis=0), np.min(rows, axis=0), np.max(rows, axis=0)])
 
 
 def without_slow_turn(table: ImuTable, stride_hz: float) -> ImuTable:

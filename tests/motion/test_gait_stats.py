@@ -27,8 +27,25 @@ def test_clip_statistics_read_a_known_swing():
     gyro[:, 2] = math.radians(20.0) * w * np.cos(w * t)
     acc = np.zeros((100, 3))
     acc[:, 0], acc[:, 1] = 3.0 * np.sin(w * t), 1.0 * np.cos(2 * w * t)
-    np.testing.assert_allclose(gait_stats.clip_stats(acc, gyro, gait_stats.CLIP_HZ), [0.8, 20.0, 3.0, 1.0],
-                               rtol=1e-9)
+    got = gait_stats.clip_stats(acc, gyro, gait_stats.CLIP_HZ)
+    np.testing.assert_allclose(got[:4], [0.8, 20.0, 3.0, 1.0], rtol=1e-9)
+    assert got[4] < 0.01 and got[5] < 0.1  # a steady swing: no stride-to-stride variation
+
+
+def test_swing_variation_reads_a_known_modulation():
+    """A 1-Hz, 20-deg swing whose amplitude varies by +-20 % at a quarter of the stride: CV 0.2 / sqrt 2
+    less the averaging of the two extremes of a half swing (cos 22.5 deg); its centre wandering by
+    +-3 deg at that rate instead: centre rms 3 / sqrt 2 times (1 + cos 45 deg) / 2 (the centre of an
+    extreme weighs its two neighbours, a quarter stride either side, by a quarter each)."""
+    t = np.arange(2000) / 100.0
+    w, slow = 2 * math.pi, np.sin(2 * math.pi * 0.25 * t)
+    avg = math.cos(math.pi / 8)  # a half swing's two extremes are an eighth of the modulation apart
+    ang = np.radians(20.0 * (1 + 0.2 * slow) * np.sin(w * t))
+    cv, centre = gait_stats.swing_variation(np.gradient(ang, t), 100.0, 1.0)
+    assert cv == pytest.approx(avg * 0.2 / math.sqrt(2), rel=0.15) and centre < 0.6
+    ang = np.radians(20.0 * np.sin(w * t) + 3.0 * slow)
+    cv, centre = gait_stats.swing_variation(np.gradient(ang, t), 100.0, 1.0)
+    assert centre == pytest.approx((1 + math.cos(math.pi / 4)) / 2 * 3.0 / math.sqrt(2), rel=0.15) and cv < 0.05
 
 
 @needs_pyts
@@ -62,9 +79,10 @@ def test_driver_statistic_reads_the_specific_force_direction():
     t = np.arange(2001) / 100.0
     psi = np.radians(10.0 * np.sin(2 * np.pi * t) + 2.0 * np.sin(2 * np.pi * 5.0 * t))
     acc = 9.81 * np.stack([np.cos(psi), np.sin(psi), np.zeros_like(t)], 1)
-    amp, slow, fast = gait_stats.driver_stats(ImuTable(t, acc, np.zeros_like(acc)), 1.0)
-    assert amp == pytest.approx(math.hypot(10.0, 2.0), rel=0.01)
+    amp, slow, fast, stride, detrended = gait_stats.driver_stats(ImuTable(t, acc, np.zeros_like(acc)), 1.0)
+    assert amp == pytest.approx(math.hypot(10.0, 2.0), rel=0.01) and detrended == pytest.approx(amp, rel=0.01)
     assert slow < 0.05 and fast == pytest.approx(2.0 / math.sqrt(2), rel=0.02)
+    assert stride == pytest.approx(10.0 / math.sqrt(2), rel=0.02)
 
 
 def test_turning_out_the_slow_part_keeps_the_swing():
@@ -76,7 +94,7 @@ def test_turning_out_the_slow_part_keeps_the_swing():
     psi = np.radians(20.0 * np.sin(2 * np.pi * 0.1 * t) + 10.0 * np.sin(2 * np.pi * t))
     acc = 9.81 * np.stack([np.cos(psi), np.sin(psi), np.full_like(t, 0.1)], 1)
     out = gait_stats.without_slow_turn(ImuTable(t, acc, np.zeros_like(acc)), 1.0)
-    amp, slow, _ = gait_stats.driver_stats(out, 1.0)
+    amp, slow, *_ = gait_stats.driver_stats(out, 1.0)
     assert slow < 0.1 and amp == pytest.approx(10.0, rel=0.02)
     np.testing.assert_allclose(np.linalg.norm(out.acc, axis=1), np.linalg.norm(acc, axis=1), rtol=1e-12)
 
@@ -85,7 +103,8 @@ def test_turning_out_the_slow_part_keeps_the_swing():
 def test_heel_strikes_give_the_fast_turning_of_the_real_clips():
     """psi's rms above 3.5 x the stride (at the clips' 10 Hz): synthetic slow walk and jog within 25 %
     of the real walking and running clips, and the jog's psi amplitude within 25 % of running's."""
-    d = gait_stats.driver_table(subjects=10)
+    d = {k: v[0] for k, v in gait_stats.driver_table(subjects=10).items()}  # the medians
     assert d["synthetic slow_walk wrist"][2] == pytest.approx(d["real Walking"][2], rel=0.25)
     assert d["synthetic jog wrist"][2] == pytest.approx(d["real Running"][2], rel=0.25)
     assert d["synthetic jog wrist"][0] == pytest.approx(d["real Running"][0], rel=0.25)
+
