@@ -95,9 +95,7 @@ def synthetic_clips(swing: human.Swing, location: str = "wrist", clips: int = 2)
     """(gravity-free acceleration, rates) of ``clips`` consecutive 10-s, 10-Hz clips of a synthetic swing."""
     table = human.arm_swing_imu(swing, location, clips * CLIP_S, CLIP_HZ)
     m = human.device_motion(swing, location, table.t_s)
-    tilt = math.radians(swing.tilt_deg)
-    ax, ay = (m["acc"] * m["x_h"]).sum(1), (m["acc"] * m["y_h"]).sum(1)
-    lin = np.stack([ax * math.cos(tilt), ay, -ax * math.sin(tilt)], axis=1)
+    lin, _ = human.to_housing(swing, location, m, m["acc"])
     n = int(CLIP_S * CLIP_HZ)
     return [(lin[i * n:(i + 1) * n], table.gyro[i * n:(i + 1) * n]) for i in range(clips)]
 

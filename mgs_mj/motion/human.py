@@ -42,25 +42,33 @@ segments (upper arm 0.30 m, forearm 0.27 m to the wrist, both scaled per subject
 sagittal plane, swinging once per stride (th, the upper arm's angle from hanging) about the
 shoulder's lateral axis; the elbow, bent at a mean flexion, flexes further in phase with the
 swing, so the forearm's angle is tf = th + e with the elbow adding ``elbow_share`` (1/3) of the
-forearm's swing amplitude A: th = th0 + (1 - share) A(t) sin Phi(t), tf = th0 + e0 + A(t) sin Phi(t).
+forearm's swing amplitude A: th = th0 + o + (1 - share) A(t) sin Phi(t), tf = th0 + e0 + o + A(t) sin Phi(t)
+(o(t) the arm's stride-to-stride centre wander).
 The shoulder bounces vertically at twice the stride frequency (z_b = B sin(2 Phi + beta)) and takes a
 heel strike at each step, at the swing's extremes: a transient dip -d exp(-u^2 / 2 s^2) in step
 phase u, 30 deg from vertical toward backward, whose acceleration peaks at ``impact_ms2``
 (sigma 40 ms) with no net velocity (``_impacts``). The
-watch sits on the wrist (its face normal along the swing axis, tilted about the forearm by a
-per-subject angle) and rotates with the forearm; the upper-arm device sits half-way down the
-upper arm and rotates with it. Specific force and rate in the housing frame come exactly from
+watch sits on the wrist and rotates with the forearm; the forearm is inclined out of the swing
+plane by kappa (the arm's lateral offset from the shoulder is constant, so the accelerations stay
+in the plane) and the face tilted about the forearm by a per-subject angle (``to_housing``); the
+upper-arm device sits half-way down the upper arm and rotates with it, not inclined. Specific
+force and rate in the housing frame come exactly from
 these kinematics (no differencing): f = the device's acceleration (bounce + upper arm + forearm,
 each L (psi'' (cos psi, sin psi) + psi'^2 (-sin psi, cos psi))) + g up, projected on the housing
-axes; gyro = the segment's rate along the tilted face normal. A(t) and Phi(t) carry slow, seeded
-cycle-to-cycle modulation (a few per cent). Speed dependence (medians; linear in between):
+axes; gyro = the segment's rate on the housing axes. A(t) and Phi(t) carry slow, seeded
+modulation (a few per cent), and from stride to stride (``_stride_variation``, 0.2-0.5 x the
+stride frequency) the swing's amplitude varies by a relative depth and the whole arm's mean angle
+wanders by a depth in degrees. Speed dependence (medians; linear in between):
 
     speed [mph]                 2.5    3.5    5.5
     stride frequency [Hz]       0.85   0.95   1.30   (cadence 102, 114, 156 steps/min)
-    forearm (wrist) swing A     19.5   12     52     [deg] (half the peak-to-peak range)
+    forearm (wrist) swing A     21.1   12     52     [deg] (half the peak-to-peak range)
     elbow flexion [deg]         20     30     85
     shoulder bounce B [m]       0.007  0.008  0.012
-    heel-strike peak [m/s^2]    9      9      30
+    heel-strike peak [m/s^2]    3.7    3.7    12.5
+    forearm inclination kappa   23     23     0      [deg] (wrist only)
+    stride-to-stride amplitude  0.32   0.32   0.30   [-] (depth of the relative modulation)
+    stride-to-stride centre     6.5    6.5    0      [deg] (depth of the arm's mean-angle wander)
 
 The swing A and the bounce B are calibrated (``experiments/motion_calibration.py``,
 docs/model.md section 18.1): A at 2.5 mph and 5.5 mph so that the wrist's swing about the face
@@ -69,6 +77,11 @@ that the wrist's in-plane acceleration at the dominant frequency is the paper's 
 (Section IV C), B so that the gravity-free acceleration at twice the stride frequency is
 that of the real clips, and the heel strikes so that the fast part of psi (the in-plane specific
 force's direction, above 3.5 x the stride, compared at the clips' 10 Hz) is that of the real clips.
+kappa is the real walking clips' rate about the forearm axis over that about the face normal at
+the stride (0.44, in phase, median; tan kappa = 0.44 cos t); the stride-to-stride depths so that
+the swing's half-swing amplitude CV and its centre's rms (``gait_stats.swing_variation``) are the
+real clips' (walking 0.17 and 3.3 deg; running 0.15, its centre not modelled: see docs/model.md
+section 18.1, which also says why the jog has no kappa).
 Subject-to-subject spread: A lognormal with sigma 0.45 when walking and
 0.20 jogging (some people barely swing their arms when they walk), cadence +-5 %, elbow +-10
 deg, bounce and heel strike +-20 % (together), face tilt 15 +- 10 deg, a subject's "swing vigour" shared
@@ -95,9 +108,10 @@ G = 9.81
 TREADMILL_MPH = {"slow_walk": 2.5, "fast_walk": 3.5, "jog": 5.5}
 """The treadmill tasks of Table II and their belt speeds [mph]."""
 LOCATIONS = ("wrist", "upper_arm")
+# per-speed medians at _SPEEDS (the module doc's table; docs/model.md 18.1 gives each one's source)
 _SPEEDS = (2.5, 3.5, 5.5)
 _CADENCE_HZ = (0.85, 0.95, 1.30)
-_AMP_DEG = (19.5, 12.0, 52.0)
+_AMP_DEG = (21.1, 12.0, 52.0)
 _ELBOW_DEG = (20.0, 30.0, 85.0)
 _BOUNCE_M = (0.007, 0.008, 0.012)
 _AMP_SIGMA = (0.45, 0.45, 0.20)
@@ -110,6 +124,18 @@ IMPACT_S = 0.04
 """Width (sigma) of the heel-strike transient at the shoulder [s]."""
 IMPACT_DIR_DEG = 30.0
 """Direction of the heel-strike transient from vertical toward backward [deg] (braking and lift)."""
+_INCLINE_DEG = (23.0, 23.0, 0.0)
+# kappa [deg]: BasicMotions Walking's gyro x / gyro z at the stride, 0.44 in phase (20 clips, median;
+# the fitted rotation centre lies 19 deg out of the face plane, the same tilt); jog 0 (section 18.1)
+_STRIDE_AMP = (0.32, 0.32, 0.3)
+_STRIDE_OFFSET_DEG = (6.5, 6.5, 0.0)
+# depths calibrated to BasicMotions' half-swing amplitude CV (Walking 0.17, Running 0.15) and swing
+# centre rms (Walking 3.3 deg) by gait_stats.swing_variation; the jog has no centre wander: the
+# Running clips' (10 deg) does not turn psi as an arm's wander would (section 18.1), and without it
+# the jog's centre statistic is already within their range
+STRIDE_BAND = (0.2, 0.5)
+"""Band of the stride-to-stride variation of the swing, as fractions of the stride frequency [-]:
+from one stride to the next (0.5) to a few strides (0.2); 6 seeded lines within it."""
 ELBOW_SHARE = 1.0 / 3.0
 """The part of the forearm's swing that the elbow's flexion adds, in phase with the shoulder [-]."""
 
@@ -130,6 +156,10 @@ class Swing:
             bounce_phase_rad: its phase beta.
         upper_arm_m, forearm_m: segment lengths [m].
         seed: seeds the phase and the cycle-to-cycle modulation.
+        impact_ms2: the heel strike's peak acceleration [m/s^2].
+        stride_amp, stride_offset_deg: depths of the stride-to-stride variation of the swing's
+            amplitude [-] and of the whole arm's mean angle [deg] (``_stride_variation``).
+        incline_deg: the forearm's inclination out of the swing plane [deg] (wrist only).
     """
 
     cadence_hz: float
@@ -144,6 +174,9 @@ class Swing:
     seed: int
     elbow_share: float = ELBOW_SHARE
     impact_ms2: float = 0.0
+    stride_amp: float = 0.0
+    stride_offset_deg: float = 0.0
+    incline_deg: float = 0.0
 
 
 def subject_swing(speed_mph: float, subject: int, seed: int = 0) -> Swing:
@@ -157,7 +190,8 @@ def subject_swing(speed_mph: float, subject: int, seed: int = 0) -> Swing:
     run = np.random.default_rng([seed, subject, int(round(100 * speed_mph))])  # this session
     med = {k: float(np.interp(speed_mph, _SPEEDS, v)) for k, v in
            (("f", _CADENCE_HZ), ("a", _AMP_DEG), ("e", _ELBOW_DEG), ("b", _BOUNCE_M), ("s", _AMP_SIGMA),
-            ("i", _IMPACT_MS2))}
+            ("i", _IMPACT_MS2), ("sa", _STRIDE_AMP), ("so", _STRIDE_OFFSET_DEG),
+            ("k", _INCLINE_DEG))}
     scale = 1.0 + 0.06 * float(np.clip(size, -2.5, 2.5))
     return Swing(
         cadence_hz=med["f"] * (1.0 + 0.05 * float(np.clip(tempo, -2.5, 2.5))),
@@ -169,12 +203,15 @@ def subject_swing(speed_mph: float, subject: int, seed: int = 0) -> Swing:
         bounce_phase_rad=float(run.uniform(0, 2 * math.pi)),
         upper_arm_m=UPPER_ARM_M * scale, forearm_m=FOREARM_M * scale,
         seed=int(run.integers(2**31)), impact_ms2=med["i"] * max(0.2, 1.0 + 0.2 * float(bounce)),
+        stride_amp=med["sa"], stride_offset_deg=med["so"], incline_deg=med["k"],
     )
 
 
-def _modulation(rng: np.random.Generator, t: np.ndarray, depth: float, n: int = 3):
-    """A smooth seeded modulation sum_k d_k sin(nu_k t + chi_k) and its two derivatives."""
-    nu = 2 * math.pi * rng.uniform(0.03, 0.3, n)
+def _modulation(rng: np.random.Generator, t: np.ndarray, depth: float, n: int = 3,
+                band_hz: tuple[float, float] = (0.03, 0.3)):
+    """A smooth seeded modulation sum_k d_k sin(nu_k t + chi_k), nu_k / 2 pi drawn within ``band_hz``
+    [Hz], d_k within (0.5, 1) ``depth`` / sqrt(n), and its two time derivatives."""
+    nu = 2 * math.pi * rng.uniform(*band_hz, n)
     chi = rng.uniform(0, 2 * math.pi, n)
     d = depth * rng.uniform(0.5, 1.0, n) / math.sqrt(n)
     arg = nu[:, None] * t[None, :] + chi[:, None]
@@ -190,13 +227,15 @@ def arm_swing_kinematics(swing: Swing, t: np.ndarray) -> dict[str, np.ndarray]:
     """
     rng = np.random.default_rng(swing.seed)
     a, ad, add = _modulation(rng, t, 0.08)  # relative amplitude modulation
+    (b, bd, bdd), (o, od, odd) = _stride_variation(swing, t)
+    a, ad, add = a + b, ad + bd, add + bdd
     p, pd, pdd = _modulation(rng, t, 0.15)  # phase wander [rad]
     w = 2 * math.pi * swing.cadence_hz
     ph0 = float(rng.uniform(0, 2 * math.pi))
     P, Pd, Pdd = w * t + ph0 + p, w + pd, pdd
-    s, c = np.sin(P), np.cos(P)
     A0 = math.radians(swing.amp_deg)
     A, Ad, Add = A0 * (1 + a), A0 * ad, A0 * add
+    s, c = np.sin(P), np.cos(P)
     u = A * s  # the forearm's swing about its mean [rad] and its two derivatives
     ud = Ad * s + A * Pd * c
     udd = Add * s + 2 * Ad * Pd * c + A * Pdd * c - A * Pd**2 * s
@@ -206,8 +245,20 @@ def arm_swing_kinematics(swing: Swing, t: np.ndarray) -> dict[str, np.ndarray]:
     zb = swing.bounce_m * np.sin(q)
     zbdd = swing.bounce_m * (2 * Pdd * np.cos(q) - 4 * Pd**2 * np.sin(q))
     xi, xidd = _impacts(swing, P, Pd, Pdd)
-    return {"th": th0 + sh * u, "thd": sh * ud, "thdd": sh * udd,
-            "tf": th0 + e0 + u, "tfd": ud, "tfdd": udd, "zb": zb, "zbdd": zbdd, "xi": xi, "xidd": xidd}
+    return {"th": th0 + o + sh * u, "thd": od + sh * ud, "thdd": odd + sh * udd,
+            "tf": th0 + e0 + o + u, "tfd": od + ud, "tfdd": odd + udd, "zb": zb, "zbdd": zbdd,
+            "xi": xi, "xidd": xidd}
+
+
+def _stride_variation(swing: Swing, t: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """The swing's stride-to-stride variation at times t [s]: its relative amplitude (depth
+    ``stride_amp``) and the whole arm's mean angle (depth ``stride_offset_deg``) [-, rad], each
+    with its two time derivatives; 6 seeded lines within :data:`STRIDE_BAND` x the stride
+    frequency (its own generator, so the other draws of a seed are unchanged)."""
+    rng = np.random.default_rng([swing.seed, 2])
+    band = (STRIDE_BAND[0] * swing.cadence_hz, STRIDE_BAND[1] * swing.cadence_hz)
+    return (_modulation(rng, t, swing.stride_amp, 6, band),
+            _modulation(rng, t, math.radians(swing.stride_offset_deg), 6, band))
 
 
 def _impacts(swing: Swing, P: np.ndarray, Pd: np.ndarray, Pdd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -263,12 +314,29 @@ def arm_swing_imu(swing: Swing, location: str = "wrist", duration_s: float = 120
         raise ValueError(f"duration_s and rate_hz must be > 0, got {duration_s}, {rate_hz}")
     t = np.arange(int(round(duration_s * rate_hz)) + 1) / rate_hz
     m = device_motion(swing, location, t)
-    tilt = math.radians(swing.tilt_deg)
-    f = m["acc"] + np.array([0.0, G])  # specific force in (forward, up)
-    fx, fy = (f * m["x_h"]).sum(1), (f * m["y_h"]).sum(1)
-    acc = np.stack([fx * math.cos(tilt), fy, -fx * math.sin(tilt)], axis=1)
-    gyro = np.stack([m["rate"] * math.sin(tilt), np.zeros_like(t), m["rate"] * math.cos(tilt)], axis=1)
+    acc, gyro = to_housing(swing, location, m, m["acc"] + np.array([0.0, G]))  # specific force
     return ImuTable(t, acc, gyro)
+
+
+def to_housing(swing: Swing, location: str, motion: dict[str, np.ndarray],
+               vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A (forward, up) vector (N, 2) [any unit] on the housing axes (N, 3), and the device's rate
+    (N, 3) [rad/s] on them, for ``motion`` of :func:`device_motion`.
+
+    At the wrist the forearm is inclined out of the swing plane by ``incline_deg`` (kappa, about the
+    axis across it in the sagittal plane: the arm's lateral offset is constant, so the accelerations
+    stay in the plane), then the face tilted about the forearm by ``tilt_deg`` (t); the upper-arm
+    device is not inclined. With fx, fy the vector along x_h, y_h and r the rate about the lateral
+    axis: (cos t fx - sin t sin kappa fy, cos kappa fy, -sin t fx - cos t sin kappa fy) and
+    r (sin t cos kappa, sin kappa, cos t cos kappa).
+    """
+    tilt = math.radians(swing.tilt_deg)
+    kap = math.radians(swing.incline_deg) if location == "wrist" else 0.0
+    ct, st, ck, sk = math.cos(tilt), math.sin(tilt), math.cos(kap), math.sin(kap)
+    fx, fy = (vec * motion["x_h"]).sum(1), (vec * motion["y_h"]).sum(1)
+    r = motion["rate"]
+    return (np.stack([ct * fx - st * sk * fy, ck * fy, -st * fx - ct * sk * fy], axis=1),
+            np.stack([st * ck * r, sk * r, ct * ck * r], axis=1))
 
 
 def treadmill(activity: str, subject: int, location: str = "wrist", duration_s: float = 120.0,

@@ -16,11 +16,13 @@ needs_seglearn = pytest.mark.skipif(importlib.util.find_spec("seglearn") is None
 
 
 @pytest.mark.parametrize("location", human.LOCATIONS)
-def test_synthetic_imu_is_the_kinematics_exactly(location):
+@pytest.mark.parametrize("speed", [2.5, 5.5])
+def test_synthetic_imu_is_the_kinematics_exactly(location, speed):
     """Specific force = second difference of the device's world position (shoulder bounce, upper
-    arm, forearm) + g, in the housing axes; gyro = difference of the segment angle: checked
+    arm, forearm) + g, in the housing axes (the face tilted about the segment by t, the forearm
+    inclined out of the swing plane by kappa); gyro = difference of the segment angle: checked
     against the closed-form table."""
-    swing = human.subject_swing(5.5, 3)
+    swing = human.subject_swing(speed, 3)
     rate, h = 10000.0, 1.0 / 10000.0
     table = human.arm_swing_imu(swing, location, 3.0, rate)
     t = table.t_s
@@ -35,18 +37,21 @@ def test_synthetic_imu_is_the_kinematics_exactly(location):
     y_h = np.stack([-np.sin(ang), np.cos(ang)], 1)[1:-1]
     x_h = np.stack([y_h[:, 1], -y_h[:, 0]], 1)
     fx, fy = (acc_world * x_h).sum(1), (acc_world * y_h).sum(1)
-    tilt = math.radians(swing.tilt_deg)
-    np.testing.assert_allclose(table.acc[1:-1, 0], fx * math.cos(tilt), atol=5e-4)
-    np.testing.assert_allclose(table.acc[1:-1, 1], fy, atol=5e-4)
-    np.testing.assert_allclose(table.acc[1:-1, 2], -fx * math.sin(tilt), atol=5e-4)
+    ct, st = math.cos(math.radians(swing.tilt_deg)), math.sin(math.radians(swing.tilt_deg))
+    kap = math.radians(swing.incline_deg) if location == "wrist" else 0.0
+    assert (kap > 0) == (location == "wrist" and speed < 5.5)
+    ck, sk = math.cos(kap), math.sin(kap)
+    np.testing.assert_allclose(table.acc[1:-1, 0], ct * fx - st * sk * fy, atol=5e-4)
+    np.testing.assert_allclose(table.acc[1:-1, 1], ck * fy, atol=5e-4)
+    np.testing.assert_allclose(table.acc[1:-1, 2], -st * fx - ct * sk * fy, atol=5e-4)
     thd = (ang[2:] - ang[:-2]) / (2 * h)
-    np.testing.assert_allclose(table.gyro[1:-1, 2], thd * math.cos(tilt), atol=5e-5)
-    np.testing.assert_allclose(table.gyro[1:-1, 0], thd * math.sin(tilt), atol=5e-5)
+    np.testing.assert_allclose(table.gyro[1:-1], thd[:, None] * np.array([st * ck, sk, ct * ck]), atol=5e-5)
 
 
 def test_the_upper_arm_swings_with_the_shoulder_and_the_wrist_adds_the_elbow():
-    """The upper-arm device rotates with the shoulder's share of the forearm's swing."""
-    swing = human.subject_swing(3.5, 1)
+    """The upper-arm device rotates with the shoulder's share of the forearm's swing (the whole
+    arm's stride-to-stride centre wander and the forearm's inclination set aside)."""
+    swing = dataclasses.replace(human.subject_swing(3.5, 1), stride_offset_deg=0.0, incline_deg=0.0)
     wrist, arm = (human.arm_swing_imu(swing, loc, 20.0) for loc in human.LOCATIONS)
     ratio = np.std(arm.gyro[:, 2]) / np.std(wrist.gyro[:, 2])
     assert ratio == pytest.approx(1.0 - swing.elbow_share, rel=1e-9)
@@ -55,7 +60,7 @@ def test_the_upper_arm_swings_with_the_shoulder_and_the_wrist_adds_the_elbow():
 
 
 def test_heel_strikes_are_brief_pulses_at_the_swing_extremes_with_no_net_velocity():
-    swing = human.subject_swing(2.5, 0)
+    swing = dataclasses.replace(human.subject_swing(2.5, 0), stride_amp=0.0, stride_offset_deg=0.0)
     t = np.arange(0, 20.0, 1e-3)
     k = human.arm_swing_kinematics(swing, t)
     assert np.max(np.abs(k["xidd"])) == pytest.approx(swing.impact_ms2, rel=0.1)
@@ -69,7 +74,8 @@ def test_heel_strikes_are_brief_pulses_at_the_swing_extremes_with_no_net_velocit
 
 
 def test_still_arm_reads_gravity_only():
-    swing = dataclasses.replace(human.subject_swing(2.5, 0), amp_deg=0.0, bounce_m=0.0, impact_ms2=0.0)
+    swing = dataclasses.replace(human.subject_swing(2.5, 0), amp_deg=0.0, bounce_m=0.0, impact_ms2=0.0,
+                                stride_offset_deg=0.0)
     table = human.arm_swing_imu(swing, "wrist", 2.0)
     np.testing.assert_allclose(np.linalg.norm(table.acc, axis=1), human.G, rtol=1e-12)
     assert np.all(table.gyro == 0)
@@ -109,7 +115,7 @@ def test_synthetic_jogging_shakes_the_wrist_more_than_walking():
 def test_gravity_restoration_recovers_a_known_swing():
     """Remove gravity from a synthetic walk (arm hanging on average, no tilt), restore it."""
     swing = dataclasses.replace(human.subject_swing(3.5, 2), offset_deg=0.0, tilt_deg=0.0, elbow_deg=0.0,
-                                bounce_m=0.0, impact_ms2=0.0)
+                                bounce_m=0.0, impact_ms2=0.0, incline_deg=0.0)
     table = human.arm_swing_imu(swing, "wrist", 10.0)
     th = human.arm_swing_kinematics(swing, table.t_s)["tf"]
     up = np.stack([np.sin(th), np.cos(th), np.zeros_like(th)], 1)  # world up in the housing frame
