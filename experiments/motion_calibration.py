@@ -2,11 +2,16 @@
 
 Prints, per source, the median (min-max) of the statistics of ``mgs_mj.motion.gait_stats``
 (stride frequency, swing amplitude about the face normal, in-plane gravity-free acceleration
-at the stride frequency and at twice it) for the real BasicMotions walking and running
+at the stride frequency and at twice it, the swing's stride-to-stride amplitude CV and centre
+rms) for the real BasicMotions walking and running
 clips (20 each, 10 s at 10 Hz) and the synthetic treadmill tasks (wrist and upper arm, two
 10-s clips per subject, sampled the same way), and the synthetic wrist's in-plane
 acceleration amplitude at its dominant frequency (with gravity, 20 s, as Section IV C reads
 its IMU data) against the paper's "below 2 m/s^2 (0.2-3) walking, beyond 10 m/s^2 jogging".
+Then psi, the in-plane specific force's direction (what turns the weight), for the real clips
+(gravity restored) and 10-s synthetic wrist tables sampled as the clips are: its amplitude, the
+rms of its slow part, its fast part and its stride band, and its amplitude without its linear
+trend; and how far the real clips wind the spring with the nominal model.
 The matched pairs are slow walk ~ BasicMotions Walking and jog ~ BasicMotions Running;
 the fast walk's swing is set by the paper's amplitude (docs/model.md section 18.1).
 
