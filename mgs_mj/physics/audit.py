@@ -2,7 +2,8 @@
 
 Work of the inertial load on the weight = weight viscous, Coulomb and speed-squared losses + the
 ratchet's friction while it winds + rotor losses + coil and load energy + change in stored
-energy (weight kinetic, spring, rotor kinetic and detent). Two coupling terms are reported but kept out of the
+energy (weight kinetic, spring, rotor kinetic and detent; the end's minus the start's, which is
+the pre-wound spring's energy, 0 for a relaxed one). Two coupling terms are reported but kept out of the
 balance, so any coupling error shows in ``closure_rel``: ``ratchet_J`` (the work the
 weight did on the ratchet, from MuJoCo's constraint torque) and ``spring_in_J`` (the
 work the rectifier did on the spring, from the rotor integration).
@@ -20,7 +21,7 @@ def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
     ke_w = 0.5 * P[layout.P_J] * phid * phid
     e_spring = spring_energy(S[layout.S_BETA], S[layout.S_ALPHA], P[layout.P_K], P[layout.P_ETA2])
     e_rotor = rotor_energy(S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], P)
-    stored = ke_w + e_spring + e_rotor
+    stored = ke_w + e_spring + e_rotor - S[layout.S_STORED0]
     mech = S[layout.S_EWV] + S[layout.S_EWC] + S[layout.S_EWQ] + S[layout.S_ERF] + S[layout.S_ERV]
     w_in = S[layout.S_WIN]
     residual = w_in - (mech + S[layout.S_ELOAD] + S[layout.S_ECOIL] + stored)
@@ -30,6 +31,6 @@ def energy_audit(S: np.ndarray, P: np.ndarray, phid: float) -> dict[str, float]:
         "weight_viscous_J": float(S[layout.S_EWV]), "weight_coulomb_J": float(S[layout.S_EWC]),
         "weight_quadratic_J": float(S[layout.S_EWQ]), "ratchet_friction_J": float(S[layout.S_ERF]),
         "rotor_viscous_J": float(S[layout.S_ERV]), "ratchet_J": float(S[layout.S_WRAT]),
-        "spring_in_J": float(S[layout.S_WSPR]),
+        "spring_in_J": float(S[layout.S_WSPR]), "stored_start_J": float(S[layout.S_STORED0]),
         "closure_rel": float(abs(residual) / w_in) if w_in > 0 else 0.0,
     }

@@ -67,15 +67,16 @@ STATE_SLOTS = (
                                               # rate at the start of this one, in MuJoCo's semi-implicit step)
     "coil_A",                                 # coil current (a state only with coil inductance)
     "fail", "fail_t_s",                       # guard tripped (FAIL_*) and when
+    "stored0_J",                              # energy stored at the start (a pre-wound spring) [J]
 )
 (S_T, S_PHI, S_C, S_EDGE, S_BETA, S_ALPHA, S_ALPHAD, S_WIN, S_ELOAD, S_ECOIL, S_ERV, S_EWV, S_EWC, S_EWQ, S_ERF, S_WRAT,
  S_WSPR, S_INJ, S_WELL, S_JT0, S_JE0, S_JW0, S_QUIET, S_JPEAK, S_NJ, S_NEXTV, S_VBASE, S_PHID, S_DPHI, S_I, S_FAIL,
- S_FAIL_T) = slots(STATE_SLOTS, """t_s phi_rad window_c_rad edge beta_rad alpha_rad alphad_rad_s work_in_J load_J
-    coil_J rotor_viscous_J weight_viscous_J weight_coulomb_J weight_quadratic_J ratchet_friction_J ratchet_J
-    spring_in_J in_jump
+ S_FAIL_T, S_STORED0) = slots(STATE_SLOTS, """t_s phi_rad window_c_rad edge beta_rad alpha_rad alphad_rad_s
+    work_in_J load_J coil_J rotor_viscous_J weight_viscous_J weight_coulomb_J weight_quadratic_J ratchet_friction_J
+    ratchet_J spring_in_J in_jump
     well_rad jump_t0_s
     jump_load0_J jump_spring0_J quiet_s jump_peak_rad_s n_jumps next_v v_base phid_rad_s dphi_rad coil_A fail
-    fail_t_s""")
+    fail_t_s stored0_J""")
 S_SIZE = len(STATE_SLOTS)
 
 # guard codes
@@ -131,10 +132,13 @@ def pack_params(params: Params, load_ohm: float, rotor_substep_s: float,
     return P
 
 
-def initial_state(phi0: float) -> np.ndarray:
-    """Start state (docs/model.md): weight at rest at ``phi0`` mid-window, spring
-    relaxed, rotor at rest in the detent well at alpha = 0."""
+def initial_state(phi0: float, beta0: float = 0.0, k: float = 0.0) -> np.ndarray:
+    """Start state (docs/model.md): weight at rest at ``phi0`` [rad] mid-window, rotor at rest
+    in the detent well at alpha = 0, the spring relaxed or pre-wound by ``beta0`` [rad] (its
+    twist beta - eta2 alpha; ``k`` [N m/rad] books its energy k beta0^2 / 2 as stored at the start)."""
     S = np.zeros(S_SIZE)
     S[S_PHI] = S[S_C] = phi0
+    S[S_BETA] = beta0
+    S[S_STORED0] = 0.5 * k * beta0 * beta0
     S[S_NEXTV] = S[S_VBASE] = 1.0  # sample 0 (t = 0, rotor at rest) is 0 V, not buffered
     return S

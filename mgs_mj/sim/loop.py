@@ -106,9 +106,10 @@ class Coupled:
         """(qpos, dof) address of the weight's hinge."""
         return self.addr["weight"]
 
-    def place_weight(self, phi0: float) -> None:
-        """The mechanism's start state with the weight at rest at ``phi0`` [rad] mid-window."""
-        self.S[:] = layout.initial_state(phi0)
+    def place_weight(self, phi0: float, spring_twist0_rad: float = 0.0) -> None:
+        """The mechanism's start state with the weight at rest at ``phi0`` [rad] mid-window and the
+        spring pre-wound by ``spring_twist0_rad`` [rad] (0: relaxed; the rotor at rest at alpha = 0)."""
+        self.S[:] = layout.initial_state(phi0, spring_twist0_rad, float(self.P[layout.P_K]))
         self.d.qpos[self.weight_adr[0]] = phi0
         self.d.qvel[self.weight_adr[1]] = 0.0
 

@@ -90,6 +90,7 @@ class Result:
         audit: the energy audit (see :func:`energy_audit`).
         timestep, rotor_substep: the rigid step and largest rotor sub-step [s] it ran at.
         steps_skipped: rigid steps not handed to MuJoCo because the weight stuck.
+        spring_twist0_rad: the spring's twist at the start [rad] (0: relaxed; see :func:`run`).
     """
 
     params: Params
@@ -107,6 +108,7 @@ class Result:
     wall_s: float
     peak_memory_MiB: float = float("nan")
     steps_skipped: int = 0
+    spring_twist0_rad: float = 0.0
 
     @property
     def load_energy_J(self) -> float:
@@ -161,6 +163,7 @@ class Result:
             "steady_power_W": self.steady_power_W,
             "steady_from_s": self.steady_from_s,
             "n_jumps": self.n_jumps,
+            "spring_twist0_rad": self.spring_twist0_rad,
             "n_extended_jumps": int(self.jumps[:, layout.J_EXT].sum()) if self.n_jumps else 0,
             "mean_jump_energy_J": None if self.n_jumps == 0 else self.mean_jump_energy_J,
             "jumps": [{"t_s": float(r[layout.J_T0]), "energy_J": float(r[layout.J_E]),
@@ -189,7 +192,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         progress: Callable[[float], None] | None = None, chunk_steps: int = 50_000,
         sink: MemorySink | DiskSink | None = None, audit_bound: float = 0.05,
         load_control: Callable[[float, float, int], float] | None = None, control_every_s: float = 0.05,
-        skip_stuck: bool = True) -> Result:
+        skip_stuck: bool = True, spring_twist0_rad: float = 0.0) -> Result:
     """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
 
     Args:
@@ -213,14 +216,20 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
             ``control_every_s`` [s] with (time [s], load energy so far [J], completed jumps),
             it returns the load [ohm] to hold next; ``load_ohm`` is the start load.
         skip_stuck: skip MuJoCo in untraced steps where the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
+        spring_twist0_rad: the spring's twist at the start [rad], >= 0 (0: relaxed). The run starts
+            with the spring pre-wound by it (beta0 = twist, the rotor at rest in its well at
+            alpha = 0); its energy k twist^2 / 2 is booked as stored at the start, so the audit's
+            ``stored_change_J`` is the end's stored energy minus it (``stored_start_J``).
 
     Raises:
+        ValueError: ``spring_twist0_rad`` negative or not finite (a :class:`ParamsError`, as the other arguments).
         SimulationError: when a guard trips (non-finite state, rotor past
             MAX_ROTOR_RAD_S, a MuJoCo warning, or the audit bound); its ``partial``
             is the result up to then.
     """
     params, timestep = params or Params.nominal(), default_timestep(excitation) if timestep is None else timestep
     _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep)
+    _check_twist(spring_twist0_rad)
     every_s = min(duration_s, control_every_s if load_control is not None else duration_s)  # the run or control period
     chunk_steps = min(chunk_steps, max(1, int(round(every_s / timestep))))  # buffers no larger than it
     t_wall = time.perf_counter()
@@ -231,7 +240,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     rig = Coupled(m, mujoco.MjData(m), params, (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS, load_ohm=load_ohm,
                   timestep=timestep, rotor_substep=rotor_substep, voltage_dt=1.0 / voltage_rate_hz,
                   tr_every=tr_every, chunk_steps=chunk_steps, skip_stuck=skip_stuck)
-    rig.place_weight(rest_angle(excitation, params))
+    rig.place_weight(rest_angle(excitation, params), float(spring_twist0_rad))
     drive = _Drive(excitation, params, stepper, timestep)
     sink = sink if sink is not None else MemorySink()
     sink.add(np.zeros(1), np.zeros((0, TR_SIZE)))  # voltage sample 0: rotor at rest
@@ -243,7 +252,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
                       jumps=rig.jumps(), trace=tr,
                       trace_rate_hz=1.0 / (tr_every * timestep), audit=rig.audit(),
                       wall_s=time.perf_counter() - t_wall, peak_memory_MiB=peak_memory_mib(),
-                      steps_skipped=rig.steps_skipped)
+                      steps_skipped=rig.steps_skipped, spring_twist0_rad=float(spring_twist0_rad))
 
     n_prev = 0
     for k0 in range(0, n_steps, chunk_steps):
@@ -320,6 +329,12 @@ def _control_load(rig: Coupled, control: Callable[[float, float, int], float]) -
     if not (isinstance(load, (int, float)) and math.isfinite(load) and load > 0):
         raise ParamsError(f"the load controller returned {load!r}; a load must be a finite number of ohms > 0")
     rig.P[layout.P_RL] = float(load)
+
+
+def _check_twist(spring_twist0_rad: float) -> None:
+    v = spring_twist0_rad
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+        raise ParamsError(f"spring_twist0_rad must be a finite number >= 0 [rad], got {v!r}")
 
 
 def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep) -> None:
