@@ -42,6 +42,8 @@ HARD_BENCH = ((1.25, 25.0), (1.5, 30.0), (1.75, 30.0), (2.0, 35.0), (2.5, 40.0))
 extended jumps (Fig. 7) are looked for."""
 TREADMILL = tuple(human.TREADMILL_MPH)
 """The treadmill tasks of Table II (slow walk, fast walk, jog)."""
+PREWOUND_SEED = 13
+"""Seed of the pre-wound twins' start twists (:meth:`Lab.prewound_twist`)."""
 ZERO_W = 1e-8
 """Power below this [W] is zero: no pulse (the rotor rocking in its well gives ~1e-15 W)."""
 UW = 1e6
@@ -94,6 +96,10 @@ class Outcome:
         mean_jump_energy_J: mean load energy per jump [J] (nan without jumps).
         phid_rms_rad_s: RMS speed of the weight relative to the housing [rad/s].
         wound_frac: the largest spring moment over the break-away moment T_D / eta2 [-].
+        prewound_power_W: load power of the run's pre-wound twin [W] (the same input with the
+            spring starting at :meth:`Lab.prewound_twist`, the steady state; nan without a twin);
+            prewound_n_jumps: its completed jumps; twist0_frac: its start twist over the
+            break-away twist [-] (nan without a twin).
     """
 
     mean_power_W: float
@@ -104,6 +110,9 @@ class Outcome:
     mean_jump_energy_J: float
     phid_rms_rad_s: float
     wound_frac: float
+    prewound_power_W: float = math.nan
+    prewound_n_jumps: int = 0
+    twist0_frac: float = math.nan
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,17 +141,19 @@ class Lab:
         self.n_runs = 0
 
     def run(self, excitation: BenchExcitation | ImuTable, load_ohm: float, duration_s: float,
-            damping: str = "hybrid", **changes: float) -> Outcome:
-        """One run (cached); ``changes`` are parameter overrides, ``radius_scale`` scales the weight."""
+            damping: str = "hybrid", *, twist0_rad: float = 0.0, **changes: float) -> Outcome:
+        """One run (cached); ``changes`` are parameter overrides, ``radius_scale`` scales the weight;
+        ``twist0_rad`` [rad] pre-winds the spring (``simulate.run``'s ``spring_twist0_rad``)."""
         ex_key = ((excitation.freq_hz, excitation.amp_deg) if isinstance(excitation, BenchExcitation)
                   else excitation.sha256)
-        key = (ex_key, float(load_ohm), float(duration_s), damping, tuple(sorted(changes.items())))
+        key = (ex_key, float(load_ohm), float(duration_s), damping, tuple(sorted(changes.items())),
+               float(twist0_rad))
         if key not in self._runs:
             over = dict(changes)
             scale = over.pop("radius_scale", None)
             p = self.params[damping].replace(**over) if over else self.params[damping]
             p = p.scaled(scale) if scale is not None else p
-            r = run(excitation, p, load_ohm, duration_s)
+            r = run(excitation, p, load_ohm, duration_s, spring_twist0_rad=twist0_rad)
             tw = r.trace[:, TR_BETA] - p.eta2 * r.trace[:, TR_ALPHA]
             self._runs[key] = Outcome(
                 mean_power_W=r.mean_power_W,
@@ -193,8 +204,34 @@ class Lab:
         n, dur = (s.design_subjects, s.design_s) if design else (
             (s.subjects if location == "wrist" else s.arm_subjects), s.human_s)
         tables = self.tables(task, location, n, dur)
-        return [self.run(t, load_ohm, t.span_s if task not in human.TREADMILL_MPH else dur, **changes)
-                for t in tables]
+        if task not in human.TREADMILL_MPH:
+            return [self.run(t, load_ohm, t.span_s, **changes) for t in tables]
+        return [self._with_twin(task, i, t, load_ohm, dur, changes) for i, t in enumerate(tables)]
+
+    def _with_twin(self, task: str, subject: int, table: ImuTable, load_ohm: float, duration_s: float,
+                   changes: dict[str, float]) -> Outcome:
+        """The from-rest outcome of a synthetic subject with its pre-wound twin's numbers."""
+        twist = self.prewound_twist(task, subject)
+        rest = self.run(table, load_ohm, duration_s, **changes)
+        twin = self.run(table, load_ohm, duration_s, twist0_rad=twist, **changes)
+        return dataclasses.replace(rest, prewound_power_W=twin.mean_power_W, prewound_n_jumps=twin.n_jumps,
+                                   twist0_frac=twist / self.steady_twists()[1])
+
+    def steady_twists(self) -> tuple[float, float]:
+        """(residual, break-away) twists [rad] of the hybrid set (:func:`steady_twists`, cached)."""
+        key = ("steady_twists",)
+        if key not in self._runs:
+            self._runs[key] = steady_twists(self.params["hybrid"])
+        return self._runs[key]
+
+    def prewound_twist(self, task: str, subject: int) -> float:
+        """The start twist [rad] of a synthetic subject's pre-wound twin: a uniform draw between the
+        residual and the break-away twist (the steady state, :func:`steady_twists`), seeded by
+        :data:`PREWOUND_SEED`, the task and the subject, so it is the same for both loads, every
+        deadband and radius and both placements of that subject (paired comparisons)."""
+        lo, hi = self.steady_twists()
+        u = np.random.default_rng((PREWOUND_SEED, TREADMILL.index(task), subject)).uniform()
+        return lo + float(u) * (hi - lo)
 
 
 def release_energies(params: Params, load_ohm: float, rate_rad_s: float = 0.5, duration_s: float = 20.0,
@@ -203,19 +240,54 @@ def release_energies(params: Params, load_ohm: float, rate_rad_s: float = 0.5, d
     [rad/s] with no inertial load: the spring is wound quasi-statically and released alone, the
     single jump of Section III A (the compiled mechanism step of every run, without MuJoCo), with
     the runs' rotor sub-step and voltage rate and a rigid step ``dt`` [s] (the IMU runs')."""
+    return quasi_static_releases(params, load_ohm, rate_rad_s, duration_s, dt)[:, 0]
+
+
+def quasi_static_releases(params: Params, load_ohm: float, rate_rad_s: float = 0.5, duration_s: float = 20.0,
+                          dt: float = IMU_TIMESTEP) -> np.ndarray:
+    """The single-release protocol of :func:`release_energies`, one row per completed release:
+    (load energy [J], the spring's twist beta - eta2 alpha at the end of the rigid step in which
+    the release ended [rad])."""
     v_dt = 1.0 / DEFAULT_VOLTAGE_RATE_HZ
     P = layout.pack_params(params, load_ohm, DEFAULT_ROTOR_SUBSTEP, v_dt)
     S = layout.initial_state(0.0)
     jumps = np.zeros((64, layout.J_SIZE))
     volts = np.zeros(int(duration_s / v_dt) + 10)
+    twists = []
     for k in range(1, int(duration_s / dt) + 1):
+        n = int(S[layout.S_NJ])
         mechanism_step(S, P, k * dt * rate_rad_s, rate_rad_s, 0.0, 0.0, dt, volts, jumps)
-    return jumps[: int(S[layout.S_NJ]), layout.J_E].copy()
+        if int(S[layout.S_NJ]) > n:
+            twists.append(S[layout.S_BETA] - params.eta2 * S[layout.S_ALPHA])
+    n = int(S[layout.S_NJ])
+    return np.column_stack([jumps[:n, layout.J_E], np.array(twists[:n], dtype=float)])
 
 
-def powers(outcomes: Sequence[Outcome], steady: bool = False) -> np.ndarray:
-    """The outcomes' power from rest (or steady state) [W], 0 below :data:`ZERO_W`."""
-    return zeroed(np.array([o.steady_power_W if steady else o.mean_power_W for o in outcomes]))
+def steady_twists(params: Params, loads_ohm: Sequence[float] = BENCH_LOADS_OHM) -> tuple[float, float]:
+    """(residual, break-away) spring twists [rad] that bound the spring's steady state.
+
+    Break-away: the twist whose moment k x twist is the rotor's detent over the gear ratio,
+    T_D / eta2 (the rotor leaves its well; ``Outcome.wound_frac`` is measured against it), i.e.
+    T_D / (eta2 k). Residual: the twist a completed release leaves, measured with the scorecard's
+    single-release protocol (:func:`quasi_static_releases`, the weight turned quasi-statically):
+    the mean over its releases of the twist right after each, averaged over
+    ``loads_ohm`` (one pair for all loads, so runs at two loads start from the same twist).
+    A spring wound at a constant rate spends equal time at every twist between the two, so a
+    steady-state start is a uniform draw between them (:meth:`Lab.prewound_twist`)."""
+    breakaway = params.T_D_Nm / (params.eta2 * params.k_Nm_per_rad)
+    after = [quasi_static_releases(params, r)[:, 1] for r in loads_ohm]
+    if any(a.size == 0 for a in after):
+        raise ValueError("the single-release protocol completed no release: no residual twist")
+    return float(np.mean([a.mean() for a in after])), float(breakaway)
+
+
+POWER_KINDS = {"rest": "mean_power_W", "steady": "steady_power_W", "prewound": "prewound_power_W"}
+"""The powers an :class:`Outcome` holds: from rest, after the first completed jump, pre-wound twin."""
+
+
+def powers(outcomes: Sequence[Outcome], kind: str = "rest") -> np.ndarray:
+    """The outcomes' power [W] of ``kind`` (:data:`POWER_KINDS`), 0 below :data:`ZERO_W`."""
+    return zeroed(np.array([getattr(o, POWER_KINDS[kind]) for o in outcomes]))
 
 
 def zeroed(p: np.ndarray) -> np.ndarray:
