@@ -8,9 +8,12 @@ they are not tuned to pass. A measurement also says, with numbers, what it saw
 beside the verdict (``note``): for a claim the model misses, what the physics or the
 excitation would need.
 
-Power is the mean over a run from rest (the paper's protocol: 40-s bench runs, 2-min
-treadmill tasks) unless a claim says steady state (``Result.steady_power_W``: the first
-winding discarded, docs/model.md).
+Bench power is the mean over a 40-s run from rest (the paper's bench protocol) unless a claim
+says steady state (``Result.steady_power_W``: the first winding discarded, docs/model.md).
+Treadmill and Fig. 14/15 power is that of the pre-wound twin (``Outcome.prewound_power_W``: the
+spring starts at a seeded twist between the residual a release leaves and break-away, the
+steady state): the paper's subjects did the tasks in sequence wearing the device, so no task
+started with the spring relaxed (Section IV C). The from-rest numbers are shown beside.
 """
 
 from __future__ import annotations
@@ -190,16 +193,25 @@ def extended_jumps(lab: Lab) -> Measured:
 
 
 # ---- human motion (Sections IV C, V) -----------------------------------------------------------
+def _load_test(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """(ratio of means b/a (nan for a zero mean a), Welch's t-test p (1 when all equal))."""
+    ratio = float(b.mean() / a.mean()) if a.mean() > 0 else float("nan")
+    return ratio, float(ttest_ind(a, b, equal_var=False).pvalue) if np.ptp(np.r_[a, b]) > 0 else 1.0
+
+
 def human_loads(lab: Lab) -> Measured:
-    """Treadmill wrist power at 1200 vs 550 ohm: ratio of means and Welch's t-test p."""
+    """Treadmill wrist power at 1200 vs 550 ohm, pre-wound (from rest beside): ratio of means and
+    Welch's t-test p."""
     out, txt = {}, []
     for task in TREADMILL:
-        a, b = powers(lab.group(task, load_ohm=550.0)), powers(lab.group(task, load_ohm=1200.0))
-        ratio = float(b.mean() / a.mean()) if a.mean() > 0 else float("nan")
-        p = float(ttest_ind(a, b, equal_var=False).pvalue) if np.ptp(np.r_[a, b]) > 0 else 1.0
-        out[task] = {"P550_W": float(a.mean()), "P1200_W": float(b.mean()), "ratio": ratio, "p": p}
-        txt.append(f"{task} x{ratio:.2f} (p {p:.2f})")
-    return Measured(out, "1200/550: " + ", ".join(txt))
+        g550, g1200 = lab.group(task, load_ohm=550.0), lab.group(task, load_ohm=1200.0)
+        a, b = powers(g550, "prewound"), powers(g1200, "prewound")
+        ratio, p = _load_test(a, b)
+        rest_ratio, rest_p = _load_test(powers(g550), powers(g1200))
+        out[task] = {"P550_W": float(a.mean()), "P1200_W": float(b.mean()), "ratio": ratio, "p": p,
+                     "rest_ratio": rest_ratio, "rest_p": rest_p}
+        txt.append(f"{task} x{ratio:.2f} (p {p:.2f}; from rest x{rest_ratio:.2f})")
+    return Measured(out, "1200/550 pre-wound: " + ", ".join(txt))
 
 
 def imu_amplitudes(lab: Lab) -> Measured:
@@ -255,13 +267,13 @@ def jogging_power(lab: Lab) -> Measured:
     """Mean wrist jogging power (550 ohm), steady state beside, the real running clips, and what
     500 uW would take: releases per second, and whether a larger arm swing gets there."""
     jog = lab.group("jog")
-    p, ps = powers(jog), powers(jog, steady=True)
+    p, ps, p0 = powers(jog, "prewound"), powers(jog, "steady"), powers(jog)
     try:
         real = float(powers(lab.group("run_real")).mean())
     except FileNotFoundError:
         real = float("nan")
     w = float(np.mean([o.phid_rms_rad_s for o in jog]))
-    rate = float(np.mean([o.n_jumps for o in jog])) / lab.scale.human_s
+    rate = float(np.mean([o.prewound_n_jumps for o in jog])) / lab.scale.human_s
     e_jump = float(np.nanmean([o.mean_jump_energy_J for o in jog]))
     scan = swing_scan(lab)
     big = max(scan)
@@ -270,49 +282,63 @@ def jogging_power(lab: Lab) -> Measured:
             f"swing gives {scan[big][0] * UW:.0f} uW ({scan[big][2]:.1f} releases/s, weight {scan[big][1]:.1f} "
             f"rad/s RMS): in this model a stronger swing barely speeds the weight up, so more excitation alone "
             f"does not reach 500 uW")
-    return Measured({"P_W": float(p.mean()), "P_steady_W": float(ps.mean()), "min_W": float(p.min()),
+    return Measured({"P_W": float(p.mean()), "P_rest_W": float(p0.mean()), "P_steady_W": float(ps.mean()),
+                     "min_W": float(p.min()),
                      "max_W": float(p.max()), "P_real_run_W": real, "phid_rms_rad_s": w, "releases_per_s": rate,
                      "swing_scan": {str(f): v for f, v in scan.items()}},
-                    f"{p.mean() * UW:.0f} uW (steady {ps.mean() * UW:.0f}; range {p.min() * UW:.0f}-"
-                    f"{p.max() * UW:.0f}); real running {real * UW:.0f} uW", note)
+                    f"{p.mean() * UW:.0f} uW pre-wound (range {p.min() * UW:.0f}-{p.max() * UW:.0f}; from rest "
+                    f"{p0.mean() * UW:.0f}, first winding discarded {ps.mean() * UW:.0f}); real running "
+                    f"{real * UW:.0f} uW from rest", note)
 
 
 def consistency(lab: Lab) -> Measured:
-    """Coefficient of variation of wrist power between subjects, per treadmill task (550 ohm)."""
-    c = {task: cv(powers(lab.group(task))) for task in TREADMILL}
-    return Measured({"cv": c}, "CV " + ", ".join(f"{t} {v:.2f}" for t, v in c.items()))
+    """Coefficient of variation of wrist power between subjects, per treadmill task (550 ohm),
+    pre-wound (from rest beside)."""
+    c = {task: cv(powers(lab.group(task), "prewound")) for task in TREADMILL}
+    c0 = {task: cv(powers(lab.group(task))) for task in TREADMILL}
+    return Measured({"cv": c, "cv_rest": c0}, "CV pre-wound " + ", ".join(f"{t} {v:.2f}" for t, v in c.items())
+                    + "; from rest " + ", ".join(f"{t} {v:.2f}" for t, v in c0.items()))
 
 
 def walking_zero(lab: Lab) -> Measured:
-    """Share of walking subjects with no power, and the spread (550 ohm, wrist)."""
+    """Share of walking subjects with no power, and the spread (550 ohm, wrist), pre-wound (from
+    rest beside)."""
     out = {}
     for task in ("slow_walk", "fast_walk"):
-        p = powers(lab.group(task))
+        g = lab.group(task)
+        p, p0 = powers(g, "prewound"), powers(g)
         out[task] = {"zero_share": float(np.mean(p == 0.0)), "cv": cv(p), "max_W": float(p.max()),
-                     "wound_frac_median": float(np.median([o.wound_frac for o in lab.group(task)]))}
+                     "rest_zero_share": float(np.mean(p0 == 0.0)), "rest_cv": cv(p0),
+                     "releases": int(sum(o.prewound_n_jumps for o in g)),
+                     "wound_frac_median": float(np.median([o.wound_frac for o in g]))}
     try:
         real = [o.wound_frac for o in lab.group("walk_real")]
         seen = (f"; the real BasicMotions walking clips wind it to {100 * np.median(real):.0f} % (up to "
                 f"{100 * max(real):.0f} %) in their 10 s")
     except FileNotFoundError:
         seen = ""
-    return Measured(out, ", ".join(f"{t}: {100 * v['zero_share']:.0f} % zero, CV {v['cv']:.2f}"
-                                   for t, v in out.items()),
-                    "; ".join(f"{t}: the median subject winds the spring to {100 * v['wound_frac_median']:.0f} % of "
-                              f"break-away" + (", no subject releases: no spread" if v["max_W"] == 0 else "")
+    return Measured(out, ", ".join(f"{t}: {100 * v['zero_share']:.0f} % zero, CV {v['cv']:.2f} pre-wound "
+                                   f"(from rest {100 * v['rest_zero_share']:.0f} %)" for t, v in out.items()),
+                    "; ".join(f"{t}: {v['releases']} releases pre-wound; from rest the median subject winds the "
+                              f"spring to {100 * v['wound_frac_median']:.0f} % of break-away"
+                              + (", no subject releases: no spread" if v["max_W"] == 0 else "")
                               for t, v in out.items()) + seen)
 
 
 def upper_arm(lab: Lab) -> Measured:
-    """Median upper-arm power over mean wrist power per treadmill task (550 ohm), as the paper reports."""
+    """Median upper-arm power over mean wrist power per treadmill task (550 ohm), as the paper reports,
+    pre-wound (from rest beside)."""
     out = {}
     speed = {loc: float(np.mean([o.phid_rms_rad_s for o in lab.group("jog", loc)])) for loc in ("wrist", "upper_arm")}
     for task in TREADMILL:
-        w, a = powers(lab.group(task)), powers(lab.group(task, "upper_arm"))
+        gw, ga = lab.group(task), lab.group(task, "upper_arm")
+        w, a = powers(gw, "prewound"), powers(ga, "prewound")
         out[task] = {"wrist_W": float(w.mean()), "arm_W": float(np.median(a)),
-                     "ratio": float(np.median(a) / w.mean()) if w.mean() > 0 else float("nan")}
-    return Measured(out, ", ".join(f"{t} {v['arm_W'] * UW:.1f} vs {v['wrist_W'] * UW:.1f} uW"
-                                   for t, v in out.items()),
+                     "ratio": float(np.median(a) / w.mean()) if w.mean() > 0 else float("nan"),
+                     "rest_wrist_W": float(powers(gw).mean()), "rest_arm_W": float(np.median(powers(ga)))}
+    return Measured(out, ", ".join(f"{t} {v['arm_W'] * UW:.1f} vs {v['wrist_W'] * UW:.1f} uW (from rest "
+                                   f"{v['rest_arm_W'] * UW:.1f} vs {v['rest_wrist_W'] * UW:.1f})"
+                                   for t, v in out.items()) + " pre-wound",
                     f"jogging: the upper-arm weight moves at {speed['upper_arm']:.1f} rad/s RMS against "
                     f"{speed['wrist']:.1f} on the wrist. {_percussion_note()}")
 
@@ -334,18 +360,23 @@ def _percussion_note(task: str = "jog", subjects: int = 10) -> str:
 
 
 def deadband_trend(lab: Lab) -> Measured:
-    """Fig. 14: mean wrist power (550 ohm) per task at each deadband of the scale [W]."""
+    """Fig. 14: mean wrist power (550 ohm) per task at each deadband of the scale [W], pre-wound
+    (``P_W``) and from rest (``P_rest_W``)."""
     dbs = lab.scale.deadbands_deg
-    out = {task: [float(powers(lab.group(task, design=True, deadband_deg=d)).mean()) for d in dbs]
-           for task in TREADMILL}
-    fast = {d: lab.group("fast_walk", design=True, deadband_deg=d) for d in dbs}
-    jumps = {d: sum(o.n_jumps for o in g) for d, g in fast.items()}
+    runs = {task: [lab.group(task, design=True, deadband_deg=d) for d in dbs] for task in TREADMILL}
+    out = {t: [float(powers(g, "prewound").mean()) for g in gs] for t, gs in runs.items()}
+    rest = {t: [float(powers(g).mean()) for g in gs] for t, gs in runs.items()}
+    fast = dict(zip(dbs, runs["fast_walk"], strict=True))
+    jumps = {d: sum(o.prewound_n_jumps for o in g) for d, g in fast.items()}
     wound = {d: float(np.median([o.wound_frac for o in g])) for d, g in fast.items()}
-    return Measured({"deadbands_deg": list(dbs), "P_W": out, "fast_walk_jumps": {str(d): n for d, n in jumps.items()}},
-                    "; ".join(f"{t} " + "/".join(f"{v * UW:.1f}" for v in p) for t, p in out.items())
-                    + f" uW at {'/'.join(f'{d:g}' for d in dbs)} deg",
-                    f"fast walk, all subjects: {jumps[dbs[0]]} releases at {dbs[0]:g} deg, {jumps[dbs[-1]]} at "
-                    f"{dbs[-1]:g} deg; the median subject's spring reaches {100 * wound[dbs[0]]:.0f} % of break-away "
+    return Measured({"deadbands_deg": list(dbs), "P_W": out, "P_rest_W": rest,
+                     "fast_walk_jumps": {str(d): n for d, n in jumps.items()}},
+                    "pre-wound " + "; ".join(f"{t} " + "/".join(f"{v * UW:.1f}" for v in p) for t, p in out.items())
+                    + f" uW at {'/'.join(f'{d:g}' for d in dbs)} deg; from rest "
+                    + "; ".join(f"{t} " + "/".join(f"{v * UW:.1f}" for v in p) for t, p in rest.items()),
+                    f"fast walk, all subjects pre-wound: {jumps[dbs[0]]} releases at {dbs[0]:g} deg, "
+                    f"{jumps[dbs[-1]]} at {dbs[-1]:g} deg; from rest the median subject's spring reaches "
+                    f"{100 * wound[dbs[0]]:.0f} % of break-away "
                     f"at {dbs[0]:g} deg, {100 * wound[dbs[-1]]:.0f} % at {dbs[-1]:g} deg " + (
                         f"(a smaller deadband winds the spring further, but not to a release in "
                         f"{lab.scale.design_s:g} s)" if wound[dbs[0]] > wound[dbs[-1]] else
@@ -353,19 +384,24 @@ def deadband_trend(lab: Lab) -> Measured:
 
 
 def scaling_doubles(lab: Lab) -> Measured:
-    """Fig. 15: mean wrist power (550 ohm) at radius x1.1 over x1.0 per task."""
+    """Fig. 15: mean wrist power (550 ohm) at radius x1.1 over x1.0 per task, pre-wound (from rest beside)."""
     out = {}
     for task in TREADMILL:
         g0, g1 = lab.group(task, design=True), lab.group(task, design=True, radius_scale=1.1)
-        p0, p1 = float(powers(g0).mean()), float(powers(g1).mean())
+        p0, p1 = float(powers(g0, "prewound").mean()), float(powers(g1, "prewound").mean())
+        r0, r1 = float(powers(g0).mean()), float(powers(g1).mean())
         out[task] = {"P_1.0_W": p0, "P_1.1_W": p1, "ratio": p1 / p0 if p0 > 0 else float("nan"),
-                     "releasing": [sum(o.n_jumps > 0 for o in g) for g in (g0, g1)],
-                     "releases": [sum(o.n_jumps for o in g) for g in (g0, g1)]}
+                     "rest_ratio": r1 / r0 if r0 > 0 else float("nan"),
+                     "releasing": [sum(o.prewound_n_jumps > 0 for o in g) for g in (g0, g1)],
+                     "releases": [sum(o.prewound_n_jumps for o in g) for g in (g0, g1)],
+                     "releases_rest": [sum(o.n_jumps for o in g) for g in (g0, g1)]}
     note = "; ".join(f"{t}: subjects releasing {v['releasing'][0]} -> {v['releasing'][1]} of {len(g0)}, releases "
-                     f"{v['releases'][0]} -> {v['releases'][1]}" for t, v in out.items() if t != "jog") + \
-        " (x1.0 -> x1.1): the power follows the release count, zero below the threshold and steep above it"
-    return Measured(out, ", ".join(f"{t} x{v['ratio']:.2f} ({v['P_1.0_W'] * UW:.1f}->{v['P_1.1_W'] * UW:.1f} uW)"
-                                   for t, v in out.items()), note)
+                     f"{v['releases'][0]} -> {v['releases'][1]} (from rest {v['releases_rest'][0]} -> "
+                     f"{v['releases_rest'][1]})" for t, v in out.items() if t != "jog") + \
+        " (x1.0 -> x1.1, pre-wound): the power follows the release count, zero below the threshold and steep above it"
+    return Measured(out, "pre-wound " + ", ".join(
+        f"{t} x{v['ratio']:.2f} ({v['P_1.0_W'] * UW:.1f}->{v['P_1.1_W'] * UW:.1f} uW; from rest x{v['rest_ratio']:.2f})"
+        for t, v in out.items()), note)
 
 
 def _fig14_walking(v: dict) -> bool:

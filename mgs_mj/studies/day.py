@@ -37,7 +37,7 @@ def day_energy(lab: Lab) -> Measured:
         except FileNotFoundError:
             missing.append(task)
             continue
-        per[task] = {"hours": hours, "P_W": float(powers(g).mean()), "P_steady_W": float(powers(g, True).mean())}
+        per[task] = {"hours": hours, "P_W": float(powers(g).mean()), "P_steady_W": float(powers(g, "steady").mean())}
     e = sum(v["P_W"] * v["hours"] for v in per.values()) * 3600.0
     es = sum(v["P_steady_W"] * v["hours"] for v in per.values()) * 3600.0
     jog = per.get("jog", {}).get("P_steady_W", 0.0) * MIX_H["jog"] * 3600.0
