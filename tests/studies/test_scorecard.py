@@ -146,3 +146,18 @@ def test_refitting_k_restores_90_uJ_per_release_for_another_flux_linkage():
     e = [release_energies(p, r).mean() for r in (550.0, 1200.0)]
     assert np.mean(e) == pytest.approx(90e-6, rel=0.01)
     assert e[1] - e[0] > 1.2 * (release_energies(nominal, 1200.0).mean() - release_energies(nominal, 550.0).mean())
+
+
+def test_pre_wound_twins_start_in_the_steady_band_and_are_paired_per_subject():
+    """Each synthetic subject's twin starts at a reproducible twist between the residual and the
+    break-away twist, keyed by task and subject only (so both loads, every deadband and radius
+    share it), and the subjects' draws differ."""
+    from mgs_mj.params import Params
+    from mgs_mj.studies.lab import TREADMILL, Lab
+
+    a, b = (Lab({"hybrid": Params.nominal()}, QUICK) for _ in range(2))
+    lo, hi = a.steady_twists()
+    draws = [a.prewound_twist(t, i) for t in TREADMILL for i in range(5)]
+    assert all(lo <= d <= hi for d in draws) and len(set(draws)) == len(draws)
+    assert draws == [b.prewound_twist(t, i) for t in TREADMILL for i in range(5)]
+    assert np.ptp(draws) > 0.5 * (hi - lo)  # spread over the band, not bunched at one end
