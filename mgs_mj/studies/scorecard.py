@@ -171,10 +171,10 @@ def _figure(card: Scorecard, path: Path) -> Path:
     if "human_loads" in v:
         tasks = list(v["human_loads"])
         p = [v["human_loads"][t]["P550_W"] * UW for t in tasks]
-        ax[0, 1].bar(range(len(tasks)), p, label="wrist 550 ohm (mean)")
+        ax[0, 1].bar(range(len(tasks)), p, label="wrist 550 ohm (mean, pre-wound)")
         if "upper_arm" in v:
             ax[0, 1].plot(range(len(tasks)), [v["upper_arm"][t]["arm_W"] * UW for t in tasks], "D", color="C3",
-                          label="upper arm (median)")
+                          label="upper arm (median, pre-wound)")
         ax[0, 1].axhline(500, color="gray", ls=":", label="paper: jogging ~500 uW")
         ax[0, 1].set_xticks(range(len(tasks)), tasks)
         ax[0, 1].set(ylabel="mean power [uW]", title="treadmill tasks (synthetic subjects)")
