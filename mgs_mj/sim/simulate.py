@@ -202,34 +202,29 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         duration_s: simulated time [s], > 0 (an IMU table must cover it).
         timestep: MuJoCo rigid-body step [s] (None: :func:`default_timestep`).
         rotor_substep: largest RK4 sub-step of the rotor, eq. (12) [s].
-        voltage_rate_hz: load-voltage sample rate [Hz] (samples on the exact grid
-            k / voltage_rate_hz, linear between rotor sub-steps).
+        voltage_rate_hz: load-voltage sample rate [Hz] (on the grid k / rate, linear between sub-steps).
         trace_rate_hz: rate of the decimated state trace [Hz].
         stepper: the arm's stepper (bench only); None drives the exact sinusoid.
         progress: called with the completed fraction after each chunk.
         chunk_steps: rigid steps per compiled chunk (between progress reports/guards).
-        sink: where voltage and trace go (:class:`MemorySink` by default; a
-            :class:`DiskSink` keeps memory flat on long runs).
+        sink: where voltage and trace go (:class:`MemorySink`; a :class:`DiskSink` keeps memory flat).
         audit_bound: stop when the energy audit is off by more than this fraction.
         load_control: a controller in the loop for the load (e.g.
             :meth:`mgs_mj.control.controllers.PerturbObserve.update`): called every
             ``control_every_s`` [s] with (time [s], load energy so far [J], completed jumps),
             it returns the load [ohm] to hold next; ``load_ohm`` is the start load.
         skip_stuck: skip MuJoCo in untraced steps where the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
-        spring_twist0_rad: the spring's twist at the start [rad], >= 0 (0: relaxed). The run starts
-            with the spring pre-wound by it (beta0 = twist, the rotor at rest in its well at
-            alpha = 0); its energy k twist^2 / 2 is booked as stored at the start, so the audit's
-            ``stored_change_J`` is the end's stored energy minus it (``stored_start_J``).
+        spring_twist0_rad: the spring pre-wound by this twist at the start [rad], >= 0 (rotor at rest
+            at alpha = 0); the audit books k twist^2 / 2 as stored at the start (``stored_start_J``).
 
     Raises:
-        ValueError: ``spring_twist0_rad`` negative or not finite (a :class:`ParamsError`, as the other arguments).
+        ParamsError: a bad argument (e.g. ``spring_twist0_rad`` negative or not finite).
         SimulationError: when a guard trips (non-finite state, rotor past
             MAX_ROTOR_RAD_S, a MuJoCo warning, or the audit bound); its ``partial``
             is the result up to then.
     """
     params, timestep = params or Params.nominal(), default_timestep(excitation) if timestep is None else timestep
-    _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep)
-    _check_twist(spring_twist0_rad)
+    _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep, spring_twist0_rad)
     every_s = min(duration_s, control_every_s if load_control is not None else duration_s)  # the run or control period
     chunk_steps = min(chunk_steps, max(1, int(round(every_s / timestep))))  # buffers no larger than it
     t_wall = time.perf_counter()
@@ -249,8 +244,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         v, tr = sink.arrays()
         return Result(params=params, excitation=excitation, load_ohm=load_ohm, duration_s=n_done * timestep,
                       timestep=timestep, rotor_substep=rotor_substep, voltage_rate_hz=voltage_rate_hz, v_load=v,
-                      jumps=rig.jumps(), trace=tr,
-                      trace_rate_hz=1.0 / (tr_every * timestep), audit=rig.audit(),
+                      jumps=rig.jumps(), trace=tr, trace_rate_hz=1.0 / (tr_every * timestep), audit=rig.audit(),
                       wall_s=time.perf_counter() - t_wall, peak_memory_MiB=peak_memory_mib(),
                       steps_skipped=rig.steps_skipped, spring_twist0_rad=float(spring_twist0_rad))
 
@@ -337,7 +331,8 @@ def _check_twist(spring_twist0_rad: float) -> None:
         raise ParamsError(f"spring_twist0_rad must be a finite number >= 0 [rad], got {v!r}")
 
 
-def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep) -> None:
+def _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep, spring_twist0_rad=0.0) -> None:
+    _check_twist(spring_twist0_rad)
     for name, v in (("load_ohm", load_ohm), ("duration_s", duration_s), ("timestep", timestep),
                     ("rotor_substep", rotor_substep)):
         if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
