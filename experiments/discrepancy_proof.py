@@ -143,9 +143,11 @@ def case_truth(kind: str, index: int, rng: np.random.Generator, base: Params) ->
 
 def _conditions(rng: np.random.Generator, kind: str, short: bool) -> list[dict]:
     """The case's 4-6 recordings: one or two weak bench conditions, then strong ones, then
-    the IMU arm swings (three for an IMU offset, else one in a quarter of the cases)."""
+    the IMU arm swings (three for an IMU offset, else one in a quarter of the cases; --short
+    has none, except the IMU offset's three: on the bench it does nothing, so a short case
+    without them could only be "none")."""
     n_rec = 4 if short else int(rng.integers(4, 7))
-    n_imu = 0 if short else (3 if kind == "imu_offset" else int(rng.random() < 0.25))
+    n_imu = 3 if kind == "imu_offset" else 0 if short else int(rng.random() < 0.25)
     conds = []
     weak = rng.permutation(len(WEAK))[: 1 + int(rng.random() < 0.5 and n_rec - n_imu > 3)]
     for w in weak:
