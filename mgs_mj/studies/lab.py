@@ -161,7 +161,7 @@ class Lab:
                 n_jumps=r.n_jumps, n_extended=int(r.jumps[:, layout.J_EXT].sum()) if r.n_jumps else 0,
                 mean_jump_energy_J=r.mean_jump_energy_J,
                 phid_rms_rad_s=float(np.sqrt(np.mean(r.trace[:, TR_PHID] ** 2))),
-                wound_frac=float(np.max(np.abs(tw))) * p.k_Nm_per_rad * p.eta2 / p.T_D_Nm)
+                wound_frac=float(np.max(np.abs(tw))) / breakaway_twist(p))
             self.n_runs += 1
             if self.on_run is not None:
                 self.on_run()
@@ -263,18 +263,23 @@ def quasi_static_releases(params: Params, load_ohm: float, rate_rad_s: float = 0
     return np.column_stack([jumps[:n, layout.J_E], np.array(twists[:n], dtype=float)])
 
 
+def breakaway_twist(params: Params) -> float:
+    """The spring twist [rad] whose moment k x twist is the rotor's detent over the gear ratio,
+    T_D / eta2: beyond it the rotor leaves its well, T_D / (eta2 k)."""
+    return params.T_D_Nm / (params.eta2 * params.k_Nm_per_rad)
+
+
 def steady_twists(params: Params, loads_ohm: Sequence[float] = BENCH_LOADS_OHM) -> tuple[float, float]:
     """(residual, break-away) spring twists [rad] that bound the spring's steady state.
 
-    Break-away: the twist whose moment k x twist is the rotor's detent over the gear ratio,
-    T_D / eta2 (the rotor leaves its well; ``Outcome.wound_frac`` is measured against it), i.e.
-    T_D / (eta2 k). Residual: the twist a completed release leaves, measured with the scorecard's
-    single-release protocol (:func:`quasi_static_releases`, the weight turned quasi-statically):
-    the mean over its releases of the twist right after each, averaged over
+    Break-away: :func:`breakaway_twist` (``Outcome.wound_frac`` is measured against it).
+    Residual: the twist a completed release leaves, measured with the scorecard's single-release
+    protocol (:func:`quasi_static_releases`, the weight turned quasi-statically): the mean over
+    its releases of the twist right after each, averaged over
     ``loads_ohm`` (one pair for all loads, so runs at two loads start from the same twist).
     A spring wound at a constant rate spends equal time at every twist between the two, so a
     steady-state start is a uniform draw between them (:meth:`Lab.prewound_twist`)."""
-    breakaway = params.T_D_Nm / (params.eta2 * params.k_Nm_per_rad)
+    breakaway = breakaway_twist(params)
     after = [quasi_static_releases(params, r)[:, 1] for r in loads_ohm]
     if any(a.size == 0 for a in after):
         raise ValueError("the single-release protocol completed no release: no residual twist")
