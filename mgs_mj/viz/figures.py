@@ -142,7 +142,7 @@ def audit_bar(a: dict[str, float]) -> Any:
              ("weight viscous", a.get("weight_viscous_J")), ("weight Coulomb", a.get("weight_coulomb_J")),
              ("weight speed-squared", a.get("weight_quadratic_J")), ("ratchet friction", a.get("ratchet_friction_J")),
              ("rotor viscous", a.get("rotor_viscous_J")),
-             ("stored at end", a.get("stored_change_J"))]
+             ("stored change", a.get("stored_change_J"))]
     parts = [(name, float(v) * 1e6) for name, v in parts if v is not None]
     w_in = float(a.get("work_in_J") or 0.0) * 1e6
     parts.append(("residual", w_in - sum(v for _, v in parts)))
