@@ -21,6 +21,7 @@ residuals are soft-capped at :data:`Z_CAP`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 
@@ -166,7 +167,15 @@ def with_noise(spec: RecordSpec, v_sim: np.ndarray) -> np.ndarray:
     noise for every simulation of this recording)."""
     if spec.sigma_v <= 0:
         return v_sim
-    return v_sim + np.random.default_rng(spec.seed).normal(0.0, spec.sigma_v, v_sim.size)
+    return v_sim + _noise(spec.seed, spec.sigma_v, v_sim.size)
+
+
+@functools.lru_cache(maxsize=32)
+def _noise(seed: int, sigma_v: float, size: int) -> np.ndarray:
+    """The white noise of a recording (drawn once per process: every simulation of it adds the same)."""
+    noise = np.random.default_rng(seed).normal(0.0, sigma_v, size)
+    noise.flags.writeable = False
+    return noise
 
 
 def sim_features(spec: RecordSpec, v_sim: np.ndarray) -> VoltageFeatures:

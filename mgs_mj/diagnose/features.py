@@ -97,14 +97,14 @@ def _crossing_frequency(seg: np.ndarray, rate_hz: float, hyst: float) -> float:
     if flips.size < FREQ_MIN_CROSSINGS:
         return math.nan
     # crossing between idx[f] and idx[f+1]: interpolate the zero between the last sample
-    # of the old sign and the next sample
-    times = []
-    for f in flips:
-        a, b = idx[f], idx[f + 1]
-        j = a + int(np.flatnonzero(np.sign(seg[a:b + 1]) != np.sign(seg[a]))[0]) - 1
-        y0, y1 = seg[j], seg[j + 1]
-        times.append((j + (y0 / (y0 - y1) if y0 != y1 else 0.5)) / rate_hz)
-    times = np.asarray(times)
+    # of the old sign, j (the first sign change at or after idx[f]), and the next sample
+    sign = np.sign(seg)
+    changes = np.flatnonzero(sign[1:] != sign[:-1])
+    j = changes[np.searchsorted(changes, idx[flips])]
+    y0, y1 = seg[j], seg[j + 1]
+    same = y0 == y1
+    frac = np.where(same, 0.5, y0 / np.where(same, 1.0, y0 - y1))
+    times = (j + frac) / rate_hz
     return float((times.size - 1) / (2.0 * (times[-1] - times[0])))
 
 
