@@ -20,6 +20,7 @@ says "no missing physics detected" when the baseline fits within the noise floor
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -30,10 +31,10 @@ import numpy as np
 
 from mgs_mj.diagnose.compare import MODEL_STEPS, describe_location, locate, measure
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
-from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, cross_validate, fit_effect, screen, select
+from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select
 from mgs_mj.diagnose.grammar import by_id, candidates
 from mgs_mj.diagnose.inputs import load_recordings
-from mgs_mj.diagnose.limits import detection_limits
+from mgs_mj.diagnose.limits import limit_search
 from mgs_mj.diagnose.nextexp import next_experiment
 from mgs_mj.diagnose.second import Second, best_pair
 from mgs_mj.diagnose.stationarity import Stationarity, time_split
@@ -135,17 +136,20 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     loc = locate(res0, specs)
     loc["summary"] = describe_location(loc)
     fits, screens = [], []
-    if chi2_0 >= DETECT_MIN_DCHI2 + math.log(max(n, 2)):  # else no effect could pass the threshold
+    threshold = DETECT_MIN_DCHI2 + math.log(max(n, 2))
+    if chi2_0 >= threshold:  # else no effect could pass the threshold
         say(f"baseline chi2 {chi2_0:.1f} over {n} features; screening {len(cands)} effects")
         screens = screen(cands, ev)
-        for s in screens[:N_FIT]:
-            f = fit_effect(s.effect, ev, s)
-            cross_validate(f, ev)
-            say(f"fitted {s.effect.id}: chi2 {f.chi2:.1f}, held-out gain {f.held_out_gain:.1f}, "
-                f"{fmt_params(param_doc(f, base))}")
-            fits.append(f)
     else:
         say(f"baseline chi2 {chi2_0:.1f} over {n} features: within the noise floor, no effect can be detected")
+    # the leaders' fits and the detection limits (which do not depend on them) run side by side
+    tasks = [functools.partial(fitted, s, ev) for s in screens[:N_FIT]]
+    tasks.append(limit_search(cands, ev, threshold))
+    *fits, limits = ev.concurrently(lambda task: task(), tasks)
+    for f in fits:
+        say(f"fitted {f.effect.id}: chi2 {f.chi2:.1f}, held-out gain {f.held_out_gain:.1f}, "
+            f"{fmt_params(param_doc(f, base))}")
+    say(f"detection limits of {len(cands)} effects")
     sel = select(fits, chi2_0, n)
     after, second, last = None, None, None
     if sel.winner is not None:
@@ -162,7 +166,5 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
         proposals = next_experiment((sel.winner.effect.id, sel.winner.best.model),
                                     [(r.effect.id, r.best.model) for r in sel.rivals if not r.effect.imu_only],
                                     float(np.median([m.spec.sigma_v for m in ev.measured])))
-    limits = detection_limits(cands, ev, DETECT_MIN_DCHI2 + math.log(max(n, 2)))
-    say(f"detection limits of {len(cands)} effects")
     return Search(base_eval, chi2_0, n, loc, screens, fits, sel, fit_metrics(base_eval, ev), after, ev.n_runs, limits,
                   second, proposals, last)

@@ -4,10 +4,13 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import copy
 import dataclasses
 import itertools
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 import numpy as np
 
@@ -41,6 +44,20 @@ def _sim_table(spec: RecordSpec, model: Model, steps: tuple[float | None, float]
 def _model_key(model: Model, spec: RecordSpec, steps: tuple[float | None, float]) -> tuple:
     p = tuple(sorted(model.params.as_dict().items()))
     return (p, model.imu_offset_m if spec.kind == "imu" else None, steps)
+
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+@dataclasses.dataclass
+class _Shared:
+    """What an :class:`Evaluator` shares with its rebased views and threads: the runs
+    simulated, the runs submitted and not yet cached, and the lock over both (and the cache)."""
+
+    runs: int = 0
+    inflight: dict[tuple, concurrent.futures.Future] = dataclasses.field(default_factory=dict)
+    lock: threading.Lock = dataclasses.field(default_factory=threading.Lock)
 
 
 @dataclasses.dataclass
@@ -99,8 +116,8 @@ class Evaluator:
         self.steps = steps
         self.workers = max(1, int(workers))
         self._cache: dict[tuple, dict[str, Feature] | None] = {}
+        self._shared = _Shared()
         self._pool, self._close = open_executor(self.workers) if self.workers > 1 else (None, None)
-        self.n_runs = 0
         tables = self._tables([Model(base)], self.rows, steps)[0]
         if any(t is None for t in tables):
             raise ValueError("the baseline model cannot be simulated on these recordings (non-finite state)")
@@ -124,22 +141,55 @@ class Evaluator:
         """Indices of all recordings."""
         return list(range(len(self.measured)))
 
+    @property
+    def n_runs(self) -> int:
+        """Simulations run so far (each (recording, model) once; shared with the rebased views)."""
+        return self._shared.runs
+
     def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float | None, float]):
+        """The feature tables of every model on ``rows`` ([model][row]; see :meth:`_run`)."""
+        flat = self._run([(m, i) for m in models for i in rows], steps)
+        return [flat[j * len(rows):(j + 1) * len(rows)] for j in range(len(models))]
+
+    def _run(self, runs: Sequence[tuple[Model, int]], steps: tuple[float | None, float]) -> list:
+        """The feature table of each (model, recording index) run; the runs not cached are
+        simulated (on the pool when there is one). Safe to call from several threads: a run
+        another thread has submitted is waited for, not simulated again."""
+        keys = [(i, _model_key(m, self.measured[i].spec, steps)) for m, i in runs]
         jobs = {}
-        for model in models:
-            for i in rows:
-                key = (i, _model_key(model, self.measured[i].spec, steps))
-                if key not in self._cache and key not in jobs:
+        with self._shared.lock:
+            for (model, i), key in zip(runs, keys, strict=True):
+                if key not in self._cache and key not in self._shared.inflight and key not in jobs:
                     jobs[key] = (self.measured[i].spec, model)
-        if jobs:
-            self.n_runs += len(jobs)
-            if self._pool is None:
-                done = {k: _sim_table(s, mo, steps) for k, (s, mo) in jobs.items()}
-            else:
-                futs = {k: self._pool.submit(_sim_table, s, mo, steps) for k, (s, mo) in jobs.items()}
-                done = {k: f.result() for k, f in futs.items()}
-            self._cache.update(done)
-        return [[self._cache[(i, _model_key(m, self.measured[i].spec, steps))] for i in rows] for m in models]
+            self._shared.runs += len(jobs)
+            if self._pool is not None:
+                self._shared.inflight.update({k: self._pool.submit(_sim_table, s, mo, steps)
+                                              for k, (s, mo) in jobs.items()})
+        if self._pool is None:
+            self._cache.update({k: _sim_table(s, mo, steps) for k, (s, mo) in jobs.items()})
+        for key in keys:
+            self._wait(key)
+        return [self._cache[key] for key in keys]
+
+    def _wait(self, key: tuple) -> None:
+        """Move a submitted run's result into the cache once it is done (no-op when cached)."""
+        with self._shared.lock:
+            fut = None if key in self._cache else self._shared.inflight[key]
+        if fut is not None:
+            table = fut.result()
+            with self._shared.lock:
+                self._cache[key] = table
+                self._shared.inflight.pop(key, None)
+
+    def concurrently(self, fn: Callable[[T], R], items: Sequence[T]) -> list[R]:
+        """``[fn(x) for x in items]``, each in its own thread when the simulations run on a pool
+        (independent searches then keep every worker busy: while one waits for its next point
+        the others' runs are queued), else in turn. The results do not depend on which: every
+        run is a deterministic function of its model and recording."""
+        if self._pool is None or len(items) < 2:
+            return [fn(x) for x in items]
+        with concurrent.futures.ThreadPoolExecutor(len(items)) as threads:
+            return list(threads.map(fn, items))
 
     def z_of(self, i: int, table: dict[str, Feature] | None) -> np.ndarray:
         """Residuals of recording ``i`` against a simulated table, at every gain."""
@@ -153,22 +203,31 @@ class Evaluator:
         return [Evaluation(dict(values), tuple(u), model, tables, [self.z_of(i, t) for i, t in enumerate(tables)])
                 for (model, values, u), tables in zip(models, all_tables, strict=True)]
 
+    def cached(self, request: tuple[Model, dict[str, float], tuple[float, ...]]) -> Evaluation | None:
+        """The evaluation of a (model, values, u) request when every recording's run of it is
+        cached (None otherwise: nothing is simulated)."""
+        keys = [(i, _model_key(request[0], self.measured[i].spec, self.steps)) for i in self.rows]
+        with self._shared.lock:
+            hit = all(k in self._cache for k in keys)
+        return self.evaluate([request])[0] if hit else None
+
     def one(self, model: Model, values: dict[str, float], u: tuple[float, ...]) -> Evaluation:
         """Evaluate one model."""
         return self.evaluate([(model, values, u)])[0]
 
     def rebased(self, base_eval: Evaluation) -> Evaluator:
         """A view whose baseline is the model of ``base_eval`` (a first named effect), sharing
-        the recordings, the compared features, the cache and the pool: the search for a
-        second effect on top of a first. Its ``n_runs`` counts from this one's."""
+        the recordings, the compared features, the cache, the run counter and the pool: the
+        search for a second effect on top of a first."""
         view = copy.copy(self)
         view.base, view.base_eval = base_eval.model.params, base_eval
         view._close = None  # the pool belongs to this evaluator
         return view
 
-    def held_out(self, model: Model, i: int) -> np.ndarray:
-        """Residuals (every gain) of recording ``i`` alone under ``model``."""
-        return self.z_of(i, self._tables([model], [i], self.steps)[0][0])
+    def held_out(self, runs: Sequence[tuple[Model, int]]) -> list[np.ndarray]:
+        """Residuals (every gain) of each (model, recording index) run: recording i alone under
+        the model (the runs simulated together)."""
+        return [self.z_of(i, t) for (_, i), t in zip(runs, self._run(runs, self.steps), strict=True)]
 
 
 def effect_values(effect: Effect, base: Params, u: Sequence[float]) -> dict[str, float]:

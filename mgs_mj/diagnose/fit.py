@@ -271,6 +271,13 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     return fit
 
 
+def fitted(start: Screen, ev: Evaluator) -> Fit:
+    """``start``'s effect fitted (:func:`fit_effect`) and cross-validated (:func:`cross_validate`)."""
+    fit = fit_effect(start.effect, ev, start)
+    cross_validate(fit, ev)
+    return fit
+
+
 def response_surface(points: Sequence[Evaluation], centre: np.ndarray,
                      radius: float) -> tuple[np.ndarray, np.ndarray, float] | None:
     """Least-squares quadratic chi^2 ~ c + g du + du^T A du through the points within ``radius``
@@ -350,7 +357,7 @@ def cross_validate(fit: Fit, ev: Evaluator) -> None:
     lo, hi = u_bounds(fit.effect, base)
     u_star, u_0 = np.array(fit.best.u), u_base(fit.effect, base)
     offsets = np.cumsum([0] + [len(ev.keys[i]) for i in rows])
-    total = 0.0
+    folds = []
     for h in rows:
         train = [i for i in rows if i != h]
         _, gi = fit.best.total(train)
@@ -360,9 +367,12 @@ def cross_validate(fit: Fit, ev: Evaluator) -> None:
         J_t = fit.jacobian[mask]
         A = J_t.T @ J_t + PRIOR_WEIGHT * np.eye(fit.k)
         delta = -np.linalg.solve(A, J_t.T @ r_t + PRIOR_WEIGHT * (u_star - u_0))
-        u_h = np.clip(u_star + delta, lo, hi)
-        values = effect_values(fit.effect, base, u_h)
-        z_h = cap(ev.held_out(fit.effect.model(base, values), h)[gi])
+        values = effect_values(fit.effect, base, np.clip(u_star + delta, lo, hi))
+        folds.append((h, train, gi, values))
+    held = ev.held_out([(fit.effect.model(base, values), h) for h, _, _, values in folds])
+    total = 0.0
+    for (h, train, gi, values), z in zip(folds, held, strict=True):
+        z_h = cap(z[gi])
         _, gb = b0.total(train)
         gain_h = float(np.sum(b0.capped(h)[gb] ** 2) - np.sum(z_h**2))
         total += gain_h

@@ -6,7 +6,8 @@ changes the capped residuals by dr(s) = r(s) - r(baseline) at the baseline's gai
 data the baseline fits, that would raise chi^2 by D(s) = |dr(s)|^2, the signal the
 verdict's detection threshold is applied to (DETECT_MIN_DCHI2 + ln n for one parameter).
 The limit is the s where D(s) reaches the threshold, found by a secant on a power law
-D ~ s^a in log-log from the screening probe (simulated already, so cached), a few
+D ~ s^a in log-log from the points of the effect's axis the screening simulated already
+(its probe and grid, cached; from the probe's size when nothing was screened), a few
 evaluations per direction, every direction of every effect batched per round (so a
 process pool runs them in parallel). Parameters with a nonzero baseline are searched both
 ways (above and below); a term the baseline lacks only above.
@@ -16,13 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from mgs_mj.diagnose.effects import Effect
-from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, model_request, u_base
+from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, grid_points, model_request, u_base
 
 LIMIT_ROUNDS = 3
 """Evaluations per direction at most after the probe."""
@@ -99,26 +100,62 @@ def _signal(x: Evaluation, ev: Evaluator, r0: np.ndarray, gi: int) -> float:
     return float(np.sum((x.vector(ev.rows, gi) - r0) ** 2))
 
 
+def _cached_points(d: _Direction, ev: Evaluator, r0: np.ndarray, gi: int) -> list[tuple[float, float]]:
+    """(size, signal) of the points on ``d``'s axis (its other parameters at the baseline) that
+    are simulated already: the screening probe and grid points."""
+    e, base = d.effect, ev.base
+    u0 = u_base(e, base)
+    p, b = d.param, d.param.baseline(base)
+    probe = u0.copy()
+    probe[0] = p.to_u(p.probe(base), base)
+    out = []
+    for u in [probe, *grid_points(e, base)]:
+        size = d.sign * (p.from_u(u[0], base) - b)
+        if size > 0 and np.allclose(u[1:], u0[1:]):
+            x = ev.cached(model_request(e, base, u))
+            if x is not None:
+                out.append((size, _signal(x, ev, r0, gi)))
+    return out
+
+
+def _seed(d: _Direction, points: list[tuple[float, float]], threshold: float) -> float | None:
+    """Start ``d`` from cached points, the one whose signal is nearest the threshold (in log)
+    last (:meth:`_Direction.next_size` judges by the last); the next size to evaluate, or None."""
+    d.points = sorted(points, key=lambda q: -abs(math.log(max(q[1], 1e-300) / threshold)))
+    return d.next_size(threshold)
+
+
+def limit_search(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> Callable[[], list[dict[str, Any]]]:
+    """The detection-limit search (:func:`detection_limits`) started: each direction whose axis
+    is simulated already (the screening probe and grid) is seeded from those points now; the
+    returned function runs the remaining rounds (it may run beside other searches on ``ev``)."""
+    dirs = _directions(effects, ev)
+    _, gi = ev.base_eval.total()
+    r0 = ev.base_eval.vector(ev.rows, gi)
+    sizes, left = {}, {}
+    for d in dirs:
+        seeds = _cached_points(d, ev, r0, gi)
+        probe = min(d.s_max, abs(d.param.probe(ev.base) - d.param.baseline(ev.base)))
+        nxt = _seed(d, seeds, threshold) if seeds else probe
+        d.done, sizes[id(d)], left[id(d)] = nxt is None, nxt, LIMIT_ROUNDS + (0 if seeds else 1)
+
+    def rounds() -> list[dict[str, Any]]:
+        while todo := [d for d in dirs if not d.done and left[id(d)] > 0]:
+            evals = ev.evaluate([_request(d, ev, sizes[id(d)]) for d in todo])
+            for d, x in zip(todo, evals, strict=True):
+                left[id(d)] -= 1
+                d.points.append((sizes[id(d)], _signal(x, ev, r0, gi)))
+                nxt = d.next_size(threshold)
+                d.done = nxt is None or any(math.isclose(nxt, s) for s, _ in d.points)
+                sizes[id(d)] = nxt if nxt is not None else sizes[id(d)]
+        return [_doc(d, ev.base, threshold) for d in dirs]
+    return rounds
+
+
 def detection_limits(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> list[dict[str, Any]]:
     """For each effect and direction, the smallest change of its first parameter whose
     chi^2 signal reaches ``threshold`` (see the module doc), as JSON-ready dicts."""
-    dirs = _directions(effects, ev)
-    b0 = ev.base_eval
-    _, gi = b0.total()
-    r0 = b0.vector(ev.rows, gi)
-    base = ev.base
-    sizes = {id(d): min(d.s_max, abs(d.param.probe(base) - d.param.baseline(base))) for d in dirs}
-    for _ in range(1 + LIMIT_ROUNDS):
-        todo = [d for d in dirs if not d.done]
-        if not todo:
-            break
-        evals = ev.evaluate([_request(d, ev, sizes[id(d)]) for d in todo])
-        for d, x in zip(todo, evals, strict=True):
-            d.points.append((sizes[id(d)], _signal(x, ev, r0, gi)))
-            nxt = d.next_size(threshold)
-            d.done = nxt is None or any(math.isclose(nxt, s) for s, _ in d.points)
-            sizes[id(d)] = nxt if nxt is not None else sizes[id(d)]
-    return [_doc(d, base, threshold) for d in dirs]
+    return limit_search(effects, ev, threshold)()
 
 
 def _doc(d: _Direction, base, threshold: float) -> dict[str, Any]:

@@ -20,10 +20,9 @@ also starts from the best confirmed runner-up at another place, and keeps the be
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, u_base
 from mgs_mj.diagnose.fit import (
@@ -31,8 +30,8 @@ from mgs_mj.diagnose.fit import (
     HOLDOUT_MIN_GAIN,
     Fit,
     Screen,
-    cross_validate,
     fit_effect,
+    fitted,
     noise_floor,
     penalised,
     screen,
@@ -84,24 +83,12 @@ class Second:
         return (first.chi2, first.prior) if self.final is None else (self.final.chi2, self.prior(first))
 
 
-@contextlib.contextmanager
-def _on_top_of(ev: Evaluator, best: Evaluation) -> Iterator[Evaluator]:
-    """A view of ``ev`` whose baseline is ``best``'s model; the simulations it runs are
-    counted in ``ev.n_runs``."""
-    view = ev.rebased(best)
-    runs0 = view.n_runs
-    try:
-        yield view
-    finally:
-        ev.n_runs += view.n_runs - runs0
-
-
 def _refit(ev: Evaluator, fit: Fit, on: Evaluation, chi2: float) -> Fit:
     """``fit``'s effect refitted on top of ``on`` (chi^2 ``chi2``), a model that holds it at its
     current values besides another effect (one coordinate-descent pass); the fit starts at ``on``."""
-    with _on_top_of(ev, on) as view:
-        effect = fit.effect.for_baseline(view.base)
-        return fit_effect(effect, view, Screen(effect, u_base(effect, view.base), {}, chi2, chi2, {}))
+    view = ev.rebased(on)
+    effect = fit.effect.for_baseline(view.base)
+    return fit_effect(effect, view, Screen(effect, u_base(effect, view.base), {}, chi2, chi2, {}))
 
 
 def _refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
@@ -122,11 +109,9 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
             if s.effect.place != first.effect.place and s.effect.id not in excluded][:SECOND_SCREEN]
     if not pool:
         return Second(None, "no candidate at another place to try", [])
-    fits = []
-    with _on_top_of(ev, first.best) as view:
-        for s in screen([e.for_baseline(view.base) for e in pool], view)[:SECOND_FIT]:
-            fits.append(fit_effect(s.effect, view, s))
-            cross_validate(fits[-1], view)
+    view = ev.rebased(first.best)
+    leaders = screen([e.for_baseline(view.base) for e in pool], view)[:SECOND_FIT]
+    fits = view.concurrently(lambda s: fitted(s, view), leaders)
     fit = min(fits, key=lambda f: penalised(f, n))
     drop, need = first.chi2 - fit.chi2 - fit.prior, DETECT_MIN_DCHI2 + fit.k * math.log(max(n, 2))
     say(f"second effect {fit.effect.id}: chi2 {first.chi2:.1f} -> {fit.chi2:.1f}, prior penalty {fit.prior:.1f}, "

@@ -12,12 +12,12 @@ N = 78
 
 
 def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
-    view = types.SimpleNamespace(n_runs=0, base=Params.nominal())
-    ev = types.SimpleNamespace(n_runs=0, rebased=lambda best: view)
+    view = types.SimpleNamespace(base=Params.nominal(), concurrently=lambda fn, items: [fn(x) for x in items])
+    ev = types.SimpleNamespace(rebased=lambda best: view)
     screens = [Screen(candidate.effect, np.zeros(1), {}, 0.0, 0.0, {})]
     monkeypatch.setattr(second_mod, "screen", lambda effects, v: screens)
+    monkeypatch.setattr(second_mod, "fitted", lambda start, v: candidate)
     monkeypatch.setattr(second_mod, "fit_effect", lambda effect, v, start: candidate)
-    monkeypatch.setattr(second_mod, "cross_validate", lambda fit, v: None)
     first = confirmed_fit("rotor_coulomb", 190.7, T_cgt_Nm=9e-7)
     return second_mod.second_effect(ev, first, screens, ["rotor_coulomb"], N, lambda msg: None)
 
