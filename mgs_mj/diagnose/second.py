@@ -98,17 +98,24 @@ def _refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
     return refit if refit.chi2 < second.chi2 - 1.0 else None
 
 
+def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int) -> tuple[list, str]:
+    """(the candidates to screen for a second effect on top of ``first``, why none are: "" when
+    the first alone explains the data)."""
+    if first.chi2 + first.prior <= noise_floor(n):  # the first alone explains the data: Occam
+        return [], ""
+    if first.effect.imu_only:  # an excitation transform: not composable with another model here
+        return [], "not looked for: the first effect is an excitation transform"
+    pool = [s.effect for s in screens
+            if s.effect.place != first.effect.place and s.effect.id not in excluded][:SECOND_SCREEN]
+    return pool, "" if pool else "no candidate at another place to try"
+
+
 def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int,
                   say: Callable[[str], None]) -> Second:
     """Look for a second effect on top of ``first`` (see the module doc)."""
-    if first.chi2 + first.prior <= noise_floor(n):  # the first alone explains the data: Occam
-        return Second(None, "", [])
-    if first.effect.imu_only:  # an excitation transform: not composable with another model here
-        return Second(None, "not looked for: the first effect is an excitation transform", [])
-    pool = [s.effect for s in screens
-            if s.effect.place != first.effect.place and s.effect.id not in excluded][:SECOND_SCREEN]
+    pool, why_not = _second_pool(first, screens, excluded, n)
     if not pool:
-        return Second(None, "no candidate at another place to try", [])
+        return Second(None, why_not, [])
     view = ev.rebased(first.best)
     leaders = screen([e.for_baseline(view.base) for e in pool], view)[:SECOND_FIT]
     fits = view.concurrently(lambda s: fitted(s, view), leaders)
@@ -167,8 +174,8 @@ def _swap(ev: Evaluator, sel, first: Fit, second: Second, n: int,
     alts = [f for f in sel.ranked if f.effect.id in sel.confirmed and f is not first
             and f.effect.id != second.fit.effect.id and f.effect.place != second.fit.effect.place][:SWAP_TRY]
     best, why = (first, second), ""
-    for alt in alts:
-        cand = _swapped(ev, alt, second)
+    swaps = ev.concurrently(lambda alt: _swapped(ev, alt, second), alts) if alts else []
+    for alt, cand in zip(alts, swaps, strict=True):
         say(f"swap: {alt.effect.id} + {second.fit.effect.id}: chi2 {cand.final.chi2:.1f}, penalised "
             f"{_total(alt, cand, n):.1f} vs {_total(*best, n):.1f}")
         if _total(alt, cand, n) < _total(*best, n):
@@ -189,12 +196,13 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
 
     Returns (first, its second-effect search, why the pair replaced the winner or "")."""
     w = sel.winner
-    tries = [(w, second_effect(ev, w, screens, [w.effect.id, *(r.effect.id for r in sel.rivals)], n, say))]
-    if tries[0][1].tried:  # the winner left enough misfit to look for a second: try the best other first too
-        alt = [f for f in sel.ranked
+    firsts = [(w, [w.effect.id, *(r.effect.id for r in sel.rivals)])]
+    if _second_pool(w, screens, firsts[0][1], n)[0]:  # the winner leaves enough misfit to look for a second:
+        alt = [f for f in sel.ranked  # try the best other first too (side by side)
                if f is not w and f.effect.place != w.effect.place and f.effect.id in sel.confirmed]
-        if alt:
-            tries.append((alt[0], second_effect(ev, alt[0], screens, [alt[0].effect.id], n, say)))
+        firsts += [(alt[0], [alt[0].effect.id])] if alt else []
+    seconds = ev.concurrently(lambda fe: second_effect(ev, fe[0], screens, fe[1], n, say), firsts)
+    tries = [(f, s) for (f, _), s in zip(firsts, seconds, strict=True)]
     first, second = min(tries, key=lambda t: _total(*t, n))
     why = ""
     if first is not w:

@@ -9,10 +9,12 @@ from mgs_mj.diagnose.fit import Fit, Screen
 from mgs_mj.params import Params
 
 N = 78
+SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in items])
+"""An evaluator stand-in for best_pair: what it runs side by side, in turn."""
 
 
 def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
-    view = types.SimpleNamespace(base=Params.nominal(), concurrently=lambda fn, items: [fn(x) for x in items])
+    view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently)
     ev = types.SimpleNamespace(rebased=lambda best: view)
     screens = [Screen(candidate.effect, np.zeros(1), {}, 0.0, 0.0, {})]
     monkeypatch.setattr(second_mod, "screen", lambda effects, v: screens)
@@ -54,12 +56,13 @@ def test_a_runner_up_at_another_place_that_makes_a_better_pair_is_the_story(monk
         return second_mod.Second(viscous, "it validates", ["weight_viscous"])
 
     monkeypatch.setattr(second_mod, "second_effect", fake_second)
-    first, second, why = second_mod.best_pair(None, sel, [], N, lambda msg: None)
+    screens = [Screen(spring.effect, np.zeros(1), {}, 0.0, 0.0, {})]  # a candidate at another place
+    first, second, why = second_mod.best_pair(SERIAL, sel, screens, N, lambda msg: None)
     assert first is spring and second.fit is viscous
     assert "spring_stiffness + weight_viscous explains the data better than weight_coulomb" in why
     monkeypatch.setattr(second_mod, "second_effect",
                         lambda ev, first, *a: second_mod.Second(None, "", []))  # winner within the floor
-    assert second_mod.best_pair(None, sel, [], N, lambda msg: None)[0] is coulomb
+    assert second_mod.best_pair(SERIAL, sel, screens, N, lambda msg: None)[0] is coulomb
 
 
 def test_the_swap_step_replaces_a_stand_in_first_when_the_pair_fits_better(monkeypatch, confirmed_fit):
@@ -83,8 +86,8 @@ def test_the_swap_step_replaces_a_stand_in_first_when_the_pair_fits_better(monke
                                  whole_prior=25.0)
 
     monkeypatch.setattr(second_mod, "_swapped", swapped)
-    first, second, why = second_mod.best_pair(None, sel, [], N, lambda msg: None)
+    first, second, why = second_mod.best_pair(SERIAL, sel, [], N, lambda msg: None)
     assert tried == ["detent_torque"] and first is torque and second.whole_prior == 25.0
     assert second.misfit(first) == (16.2, 25.0) and "detent_torque in place of detent_imbalance" in why
     monkeypatch.setattr(second_mod, "_swapped", lambda ev, alt, second: swapped(ev, alt, second, chi2=60.0))
-    assert second_mod.best_pair(None, sel, [], N, lambda msg: None)[0] is imbalance
+    assert second_mod.best_pair(SERIAL, sel, [], N, lambda msg: None)[0] is imbalance
