@@ -52,10 +52,10 @@ class Diagnosis:
         closest: for an "unexplained" verdict whose best explanation was detected and confirmed
             but does not fit within the noise floor once the paper's measurements count as data
             (chi^2 + prior penalty > :func:`.fit.noise_floor`): that explanation, one or two
-            effects, each with parameters, chi^2, prior penalty and what implausible change it needs;
-            also when that explanation fits but not the recordings' halves alike.
+            effects, each with parameters, chi^2, prior penalty and what implausible change it needs.
         stationarity: the time-split test (:mod:`.stationarity`) of the explanation, or of the
-            baseline when nothing was named.
+            baseline when nothing was named (only the baseline's changes the verdict: a baseline
+            that fits as a whole but not half by half is "unexplained"; docs/diagnosis.md).
     """
 
     verdict: str
@@ -291,17 +291,6 @@ def _halves_clause(found) -> str:
             f"from rest.")
 
 
-def _drift_sentence(found, desc: str, n_recordings: int, closest: list[dict[str, Any]]) -> str:
-    """The explanation of an "unexplained" verdict whose explanation fits the recordings as a
-    whole but fails the time-split test (:mod:`.stationarity`)."""
-    chi2, prior = explanation_misfit(found)
-    names = _closest_names(closest)
-    return (f"Unexplained misfit: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 "
-            f"{found.chi2_0:.1f} over {found.n} features, mostly in {found.located['summary']}). {names} fits "
-            f"them as a whole (chi2 {chi2:.1f}, prior penalty {prior:.1f}, within the noise floor "
-            f"{noise_floor(found.n):.1f}) " + _halves_clause(found))
-
-
 def _baseline_drift_sentence(found, desc: str, n_recordings: int) -> str:
     """The explanation of an "unexplained" verdict whose baseline fits the recordings as a whole
     but fails the time-split test."""
@@ -344,7 +333,8 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
     if sum(explanation_misfit(found)) > noise_floor(n):
         closest = _closest_doc(found, base)
         return Diagnosis("unexplained", None, _short_sentence(found, desc, len(measured), closest), {},
-                         after=None, held_out_gain=None, best_eval=None, closest=closest, **common)
+                         after=None, held_out_gain=None, best_eval=None, closest=closest,
+                         second=_second_doc(found.second, w), **common)
     refit = found.second.first_refit if found.second is not None else None
     params = param_doc(refit or w, base)  # the first's values in the whole explanation
     rivals = found.selection.rivals

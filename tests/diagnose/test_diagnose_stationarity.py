@@ -48,7 +48,7 @@ def test_a_static_resistance_change_passes_and_a_gain_drift_it_mimics_fails():
     assert doc["passed"] is False and set(doc["per_record"]) == {"run-0", "run-1"}
 
 
-def _verdict_of(chi2_0: float, stationarity):
+def _verdict_of(chi2_0: float, stationarity, fits=()):
     from mgs_mj.diagnose import Search
     from mgs_mj.diagnose.evaluate import Evaluation
     from mgs_mj.diagnose.fit import select
@@ -56,7 +56,7 @@ def _verdict_of(chi2_0: float, stationarity):
 
     base, n = Params.nominal(), 80
     ev0 = Evaluation({}, (), Model(base), [], [])
-    found = Search(ev0, chi2_0, n, {"summary": "the pulse waveform"}, [], [], select([], chi2_0, n),
+    found = Search(ev0, chi2_0, n, {"summary": "the pulse waveform"}, [], list(fits), select(fits, chi2_0, n),
                    {"chi2": chi2_0}, None, 0, stationarity=stationarity)
     return make_diagnosis(found, "hybrid", base, [], [], [], 0.0)
 
@@ -72,3 +72,16 @@ def test_a_baseline_that_fits_as_a_whole_but_not_half_by_half_is_not_none():
     assert "not their first and second halves alike" in d.explanation and "run-1" in d.explanation
     assert d.to_json()["stationarity"]["passed"] is False
     assert _verdict_of(300.0, steady).verdict == "unexplained"  # a misfit is never "none"
+
+
+def test_an_explanation_that_fits_is_named_and_its_time_split_reported(confirmed_fit):
+    """docs/diagnosis.md: the explanation's time-split test is reported, not a verdict (on seed
+    4242 it failed a true pair that fits to chi2 5.9); the baseline's is one (above)."""
+    from mgs_mj.diagnose.stationarity import Stationarity
+
+    base = Params.nominal()
+    rc = confirmed_fit("coil_resistance", 40.0, R_c_ohm=1.02 * base.R_c_ohm)
+    drifting = Stationarity(400.0, 40, {"run-0": (100.0, 20), "run-1": (300.0, 20)})
+    d = _verdict_of(700.0, drifting, [rc])
+    assert d.verdict == "missing_physics" and d.effect == "coil_resistance"
+    assert d.to_json()["stationarity"]["passed"] is False
