@@ -1,0 +1,34 @@
+"""The Evaluator: searches run side by side on its pool give what they give in turn, and a
+run two threads ask for at once is simulated once."""
+
+import numpy as np
+import pytest
+
+from mgs_mj.diagnose.compare import measure
+from mgs_mj.diagnose.effects import by_id
+from mgs_mj.diagnose.evaluate import Evaluator, model_request
+from mgs_mj.diagnose.synth import Condition, make_recording
+from mgs_mj.params import Params
+
+CONDS = (Condition("benchtop", 1.5, 25.0, 550.0, 4.0), Condition("benchtop", 2.0, 18.0, 1200.0, 4.0))
+
+
+@pytest.fixture(scope="module")
+def measured():
+    truth = Params.nominal().replace(L_coil_H=0.15)
+    return [measure(make_recording(c, truth, noise_v=0.01, seed=i), f"r{i}", i) for i, c in enumerate(CONDS)]
+
+
+def test_searches_side_by_side_on_the_pool_match_them_in_turn_and_share_each_run(measured):
+    base = Params.nominal()
+    effect = by_id("coil_inductance").for_baseline(base)
+    requests = [model_request(effect, base, np.array([u])) for u in (0.5, 1.0, 1.5, 2.0)]
+    with Evaluator(measured, base) as serial:
+        in_turn = [serial.one(*r).total() for r in requests]
+        runs_in_turn = serial.n_runs
+    with Evaluator(measured, base, workers=2) as pooled:
+        # every request asked twice, by different threads at once
+        side_by_side = pooled.concurrently(lambda r: pooled.one(*r).total(), requests + requests)
+        assert pooled.n_runs == runs_in_turn == len(measured) * (1 + len(requests))
+    assert side_by_side == in_turn + in_turn  # the same chi^2 and gain, in the order asked
+    assert len({round(c, 6) for c, _ in in_turn}) > 1  # the requests differ: the test can tell them apart
