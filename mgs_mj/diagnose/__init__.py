@@ -104,7 +104,7 @@ def _time_split(explained: Evaluation, measured: Sequence, recordings: Sequence[
 class Search:
     """What the search found: the baseline's fit and where it misfits, the screened and
     fitted candidates and the selection among them, with their fit metrics, and each
-    candidate's detection limit (:func:`.limits.detection_limits`) and the search for a
+    candidate's detection limit (:func:`.limits.limit_search`) and the search for a
     second effect on top of the first (:mod:`.second`); ``explained`` is the whole
     explanation's evaluation (None without a winner) and ``stationarity`` the time-split
     test (:mod:`.stationarity`, run by :func:`diagnose`) of it, or of the baseline without one."""

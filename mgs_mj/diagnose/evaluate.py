@@ -257,6 +257,14 @@ def grid_points(effect: Effect, base: Params) -> list[np.ndarray]:
     return [np.array(u) for u in itertools.product(*axes) if not np.allclose(u, u0)]
 
 
+def screening_points(effect: Effect, base: Params) -> list[np.ndarray]:
+    """What the screening simulates of an effect (fit coordinates): first its typical-size probe
+    (the first parameter moved, the others at the baseline), then its grid (:func:`grid_points`)."""
+    probe = u_base(effect, base)
+    probe[0] = effect.params[0].to_u(effect.params[0].probe(base), base)
+    return [probe, *grid_points(effect, base)]
+
+
 def grid_spacing(effect: Effect, base: Params) -> float:
     """Largest spacing of the screening grid (fit coordinates)."""
     lo, hi = u_bounds(effect, base)

@@ -50,9 +50,9 @@ from mgs_mj.diagnose.evaluate import (
     Evaluation,
     Evaluator,
     effect_values,
-    grid_points,
     grid_spacing,
     model_request,
+    screening_points,
     u_base,
     u_bounds,
 )
@@ -117,10 +117,7 @@ def screen(effects: Sequence[Effect], ev: Evaluator) -> list[Screen]:
     base = ev.base
     requests, owners = [], []
     for e in effects:
-        u0 = u_base(e, base)
-        probe = u0.copy()
-        probe[0] = e.params[0].to_u(e.params[0].probe(base), base)
-        for j, u in enumerate([probe, *grid_points(e, base)]):
+        for j, u in enumerate(screening_points(e, base)):
             requests.append(model_request(e, base, u))
             owners.append((e.id, j == 0))
     b0 = ev.base_eval

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from mgs_mj.diagnose.effects import Effect
-from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, grid_points, model_request, u_base
+from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, model_request, screening_points, u_base
 
 LIMIT_ROUNDS = 3
 """Evaluations per direction at most after the probe."""
@@ -106,10 +106,8 @@ def _cached_points(d: _Direction, ev: Evaluator, r0: np.ndarray, gi: int) -> lis
     e, base = d.effect, ev.base
     u0 = u_base(e, base)
     p, b = d.param, d.param.baseline(base)
-    probe = u0.copy()
-    probe[0] = p.to_u(p.probe(base), base)
     out = []
-    for u in [probe, *grid_points(e, base)]:
+    for u in screening_points(e, base):
         size = d.sign * (p.from_u(u[0], base) - b)
         if size > 0 and np.allclose(u[1:], u0[1:]):
             x = ev.cached(model_request(e, base, u))
@@ -126,9 +124,11 @@ def _seed(d: _Direction, points: list[tuple[float, float]], threshold: float) ->
 
 
 def limit_search(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> Callable[[], list[dict[str, Any]]]:
-    """The detection-limit search (:func:`detection_limits`) started: each direction whose axis
-    is simulated already (the screening probe and grid) is seeded from those points now; the
-    returned function runs the remaining rounds (it may run beside other searches on ``ev``)."""
+    """The detection-limit search started: for each effect and direction, the smallest change of
+    its first parameter whose chi^2 signal reaches ``threshold`` (see the module doc). Each
+    direction whose axis is simulated already (the screening probe and grid) is seeded from
+    those points now; the returned function runs the remaining rounds (it may run beside other
+    searches on ``ev``) and returns the limits as JSON-ready dicts."""
     dirs = _directions(effects, ev)
     _, gi = ev.base_eval.total()
     r0 = ev.base_eval.vector(ev.rows, gi)
@@ -150,12 +150,6 @@ def limit_search(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> 
                 sizes[id(d)] = nxt if nxt is not None else sizes[id(d)]
         return [_doc(d, ev.base, threshold) for d in dirs]
     return rounds
-
-
-def detection_limits(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> list[dict[str, Any]]:
-    """For each effect and direction, the smallest change of its first parameter whose
-    chi^2 signal reaches ``threshold`` (see the module doc), as JSON-ready dicts."""
-    return limit_search(effects, ev, threshold)()
 
 
 def _doc(d: _Direction, base, threshold: float) -> dict[str, Any]:

@@ -174,7 +174,7 @@ def _swap(ev: Evaluator, sel, first: Fit, second: Second, n: int,
     alts = [f for f in sel.ranked if f.effect.id in sel.confirmed and f is not first
             and f.effect.id != second.fit.effect.id and f.effect.place != second.fit.effect.place][:SWAP_TRY]
     best, why = (first, second), ""
-    swaps = ev.concurrently(lambda alt: _swapped(ev, alt, second), alts) if alts else []
+    swaps = ev.concurrently(lambda alt: _swapped(ev, alt, second), alts)
     for alt, cand in zip(alts, swaps, strict=True):
         say(f"swap: {alt.effect.id} + {second.fit.effect.id}: chi2 {cand.final.chi2:.1f}, penalised "
             f"{_total(alt, cand, n):.1f} vs {_total(*best, n):.1f}")

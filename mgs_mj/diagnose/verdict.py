@@ -43,7 +43,7 @@ class Diagnosis:
             penalised chi^2 within AMBIGUOUS_DCHI2 of its): the ``ambiguous_with`` list.
         rival_parameters: {rival id: its parameter document (as ``parameters``)}.
         detection_limits: per candidate effect and direction, the smallest change these
-            recordings would have revealed (:func:`.limits.detection_limits`).
+            recordings would have revealed (:func:`.limits.limit_search`).
         second: the search for a second effect on top of the first (:mod:`.second`):
             {effect, parameters (stderr conditional on the first), held_out_gain, reason, tried},
             effect None when none was added; None when none was looked for.
