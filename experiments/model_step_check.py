@@ -7,7 +7,9 @@ recording in brackets) of the model the recordings were made with and of that mo
 each hidden parameter scaled by 1 -+ ``--rel``: a low chi^2 at the truth means the model
 step is accurate there; the rise off it shows how narrow the valley a fit must find is.
 
-    python experiments/model_step_check.py [--seed 1] [--index 0] [--short] [--rel 0.067]
+    python experiments/model_step_check.py [--seed 1] [--index 0] [--mode single] [--short] [--rel 0.067]
+
+With ``--mode two-effects`` it shows whether a pair the diagnosis missed fits at its true values.
 """
 
 from __future__ import annotations
@@ -36,10 +38,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--index", type=int, default=0)
+    ap.add_argument("--mode", choices=proof.MODES, default="single", help="the proof's mode of the case (single)")
     ap.add_argument("--short", action="store_true")
     ap.add_argument("--rel", type=float, default=0.067, help="relative change of each hidden parameter (0.067)")
     args = ap.parse_args()
-    spec = proof.case_spec(args.seed, args.index, args.short)
+    spec = proof.case_spec(args.seed, args.index, args.short, args.mode)
     truth = proof.truth_params(spec)
     hidden = {k: v for k, v in spec["truth"].items() if hasattr(truth, k)}
     models = {"truth": truth}
@@ -50,7 +53,7 @@ def main() -> int:
         dirs, used = proof.make_recordings(spec, Path(tmp))
         accepted, _ = load_recordings(dirs)
     measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
-    print(f"case {args.index} of seed {args.seed} ({'short' if args.short else 'full'}): {spec['kind']}, "
+    print(f"{args.mode} case {args.index} of seed {args.seed} ({'short' if args.short else 'full'}): {spec['kind']}, "
           f"hidden {hidden}, {len(measured)} recordings made by {sorted(set(used))}; the diagnosis runs at "
           f"{MODEL_STEPS}")
     for steps in STEPS:
