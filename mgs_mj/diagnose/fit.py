@@ -19,6 +19,8 @@ to fine and derivative-free, on a chi^2 whose floors are first widened
   parameter, Nelder-Mead for two), the floors narrowed stage by stage to the true
   ones, then a regular design around their best point and the quadratic response
   surface through it (the valley's floor rather than the plateau the searches met);
+  a two-parameter fit then walks its valley (:func:`.local.profile`: line searches of the
+  narrow parameter at several values of the broad one) and moves when that fits better;
   the standard errors come from the Gauss-Newton curvature, the surface and the
   spread of the points that fit about as well.
 * :func:`cross_validate` scores each recording held out: the effect is refitted on
@@ -39,7 +41,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar
 
 from mgs_mj.diagnose.compare import (
     GAIN_GRID,
@@ -56,6 +57,7 @@ from mgs_mj.diagnose.evaluate import (
     u_base,
     u_bounds,
 )
+from mgs_mj.diagnose.local import LOCAL_BUDGET, fd_probes, local_search, profile, response_surface
 from mgs_mj.diagnose.priors import implausibility, prior_penalty
 from mgs_mj.params import Params
 
@@ -78,11 +80,6 @@ DESIGN_SIZE = 0.5
 """Half-width of the design around the local searches' best, in grid spacings."""
 DESIGN_POINTS = {1: 7, 2: 5}
 """Design points per axis by number of parameters (7 for one, a 5 x 5 grid for two)."""
-LOCAL_BUDGET = 14
-"""Models evaluated at most by each refinement stage."""
-JAC_STEP_U = 0.05
-"""Forward-difference step of the Jacobian at the optimum, in the fit coordinate (5 % of a
-value above its scale): large enough to step over the features' quantisation."""
 PRIOR_WEIGHT = 1.0
 """Weak prior towards the baseline in the held-out refits [chi^2 per unit of fit coordinate^2]."""
 
@@ -177,54 +174,9 @@ class Fit:
         return len(self.effect.params)
 
 
-def _local(ev: Evaluator, effect: Effect, cur: Evaluation, soft: float, size: float, xtol: float,
-           budget: int) -> tuple[Evaluation, list[Evaluation]]:
-    """Derivative-free local search at softness ``soft`` from ``cur``: bounded Brent in
-    [u - size, u + size] for one parameter, Nelder-Mead with an initial simplex of ``size``
-    for two. Returns the best point seen and the points evaluated."""
-    lo, hi = u_bounds(effect, ev.base)
-    seen = [cur]
-
-    def f(u) -> float:
-        x = ev.one(*model_request(effect, ev.base, np.clip(np.atleast_1d(u), lo, hi)))
-        seen.append(x)
-        return x.total(soft=soft)[0]
-
-    u0 = np.array(cur.u)
-    if u0.size == 1:
-        a, b = max(lo[0], u0[0] - size), min(hi[0], u0[0] + size)
-        if b - a > xtol:
-            minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": xtol, "maxiter": budget})
-    else:
-        simplex = np.array([u0, u0 + [size, 0.0], u0 + [0.0, size]])
-        for j in range(1, 3):  # step inwards at an upper bound
-            over = simplex[j] > hi
-            simplex[j][over] = u0[over] - size
-        minimize(f, u0, method="Nelder-Mead", bounds=list(zip(lo, hi, strict=True)),
-                 options={"initial_simplex": simplex, "xatol": xtol, "fatol": 0.05 * soft, "maxfev": budget})
-    return min(seen, key=lambda x: x.total(soft=soft)[0]), seen[1:]
-
-
-def _fd(ev: Evaluator, effect: Effect, at: Evaluation) -> list[Evaluation]:
-    """Forward-difference probes around ``at`` (stepping down at an upper bound)."""
-    _, hi = u_bounds(effect, ev.base)
-    reqs = []
-    for j in range(len(effect.params)):
-        u = np.array(at.u)
-        u[j] += JAC_STEP_U if u[j] + JAC_STEP_U <= hi[j] else -JAC_STEP_U
-        reqs.append(model_request(effect, ev.base, u))
-    return ev.evaluate(reqs)
-
-
-def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
-    """Refine ``effect`` from its screening point (see the module doc).
-
-    After the local searches, a regular design (:data:`DESIGN_POINTS` per axis over
-    +-:data:`DESIGN_SIZE` grid spacings) is evaluated around their best point and a
-    quadratic response surface is fitted by least squares to every point within the
-    design (it averages over chi^2's roughness); its vertex, when it lies inside the
-    design and fits about as well as the best point, is the estimate (the smoothed
-    minimum rather than the luckiest rough one)."""
+def _refine(effect: Effect, ev: Evaluator, start: Screen) -> tuple[Evaluation, list[Evaluation], int]:
+    """The local searches from ``start``, then the design and its response surface (see
+    :func:`fit_effect`): (the estimate, every point evaluated, how many were simulated)."""
     base = ev.base
     lo, hi = u_bounds(effect, base)
     zero = ev.base_eval.at(effect.baseline_values(base), u_base(effect, base))
@@ -234,7 +186,7 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     spacing = grid_spacing(effect, base)
     seen: list[Evaluation] = [cur]
     for soft, size in zip(SOFT_STAGES, STAGE_SIZE, strict=True):
-        cur, pts = _local(ev, effect, cur, soft, size * spacing, 0.1 * size * spacing, LOCAL_BUDGET)
+        cur, pts = local_search(ev, effect, cur, soft, size * spacing, 0.1 * size * spacing, LOCAL_BUDGET)
         seen += pts
         n_eval += len(pts)
     # a regular design around the best point: chi^2 is plateau-like (a narrow minimum in a
@@ -257,14 +209,35 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
             seen.append(at_vertex)
             if at_vertex.total()[0] <= cur.total()[0] + 1.0 + rms:
                 cur = at_vertex
-    best = cur if cur.total()[0] < zero.total()[0] else zero
+    return (cur if cur.total()[0] < zero.total()[0] else zero), seen, n_eval
+
+
+def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
+    """Refine ``effect`` from its screening point (see the module doc).
+
+    After the local searches, a regular design (:data:`DESIGN_POINTS` per axis over
+    +-:data:`DESIGN_SIZE` grid spacings) is evaluated around their best point and a
+    quadratic response surface is fitted by least squares to every point within the
+    design (it averages over chi^2's roughness); its vertex, when it lies inside the
+    design and fits about as well as the best point, is the estimate (the smoothed
+    minimum rather than the luckiest rough one). A two-parameter fit then walks its
+    valley (:func:`.local.profile`) and moves to the profile's best point when that fits better
+    by more than 1 (its error bars then come from the points around it)."""
+    base = ev.base
+    best, seen, n_eval = _refine(effect, ev, start)
+    spacing = grid_spacing(effect, base)
+    if len(effect.params) == 2:
+        alt, pts = profile(ev, effect, best, spacing)
+        n_eval += len(pts) + 2
+        if alt.total()[0] < best.total()[0] - 1.0:
+            best, seen = alt, seen + pts
     chi2, gi = best.total()
-    probes = _fd(ev, effect, best)
+    probes = fd_probes(ev, effect, best)
     r0 = best.vector(ev.rows, gi)
     J = np.column_stack([(p.vector(ev.rows, gi) - r0) / (p.u[j] - best.u[j]) for j, p in enumerate(probes)])
     fit = Fit(effect, best, chi2, float(GAIN_GRID[gi]), {}, J, n_eval + len(probes),
               prior=prior_penalty(best.model.params, base), implausible=implausibility(best.model.params, base))
-    fit.stderr = _stderr(fit, base, sum(len(k) for k in ev.keys), seen + probes, radius)
+    fit.stderr = _stderr(fit, base, sum(len(k) for k in ev.keys), seen + probes, DESIGN_SIZE * spacing)
     return fit
 
 
@@ -273,39 +246,6 @@ def fitted(start: Screen, ev: Evaluator) -> Fit:
     fit = fit_effect(start.effect, ev, start)
     cross_validate(fit, ev)
     return fit
-
-
-def response_surface(points: Sequence[Evaluation], centre: np.ndarray,
-                     radius: float) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """Least-squares quadratic chi^2 ~ c + g du + du^T A du through the points within ``radius``
-    (fit coordinates, max norm) of ``centre``: (A, vertex, rms residual), or None when there are
-    too few points or A is not positive definite."""
-    k = centre.size
-    U, F = [], []
-    for x in points:
-        u = np.array(x.u)
-        if u.size == k and np.max(np.abs(u - centre)) <= radius and not any(np.allclose(u, v) for v in U):
-            U.append(u)
-            F.append(x.total()[0])
-    n_coef = 1 + k + k * (k + 1) // 2
-    if len(U) < n_coef + 2:
-        return None
-    d = np.array(U) - centre
-    cols = [np.ones(len(d))] + [d[:, j] for j in range(k)]
-    pairs = [(i, j) for i in range(k) for j in range(i, k)]
-    cols += [d[:, i] * d[:, j] for i, j in pairs]
-    X = np.column_stack(cols)
-    coef, *_ = np.linalg.lstsq(X, np.array(F), rcond=None)
-    A = np.zeros((k, k))
-    for (i, j), c in zip(pairs, coef[1 + k:], strict=True):
-        A[i, j] += c if i == j else c / 2
-        A[j, i] += 0 if i == j else c / 2
-    if np.any(np.linalg.eigvalsh(A) <= 0):
-        return None
-    g = coef[1:1 + k]
-    vertex = centre - 0.5 * np.linalg.solve(A, g)
-    rms = float(np.sqrt(np.mean((X @ coef - np.array(F)) ** 2)))
-    return A, vertex, rms
 
 
 def _stderr(fit: Fit, base: Params, n: int, seen: Sequence[Evaluation], radius: float) -> dict[str, float]:

@@ -1,13 +1,13 @@
 """Forward selection of a second effect, on top of the first named one.
 
-Only when the first effect leaves a misfit beyond the noise floor (chi^2 plus its prior
-penalty more than 3 sigma above its n features, :func:`.fit.noise_floor`) is a second
+Only when the first effect leaves more misfit than a true single effect does once fitted
+(chi^2 plus its prior penalty above SECOND_LOOK n, :func:`look_for_second`) is a second
 one looked for: a single effect that explains the data is the explanation (looking for
-a second whenever one could pass the detection test added a spurious deadband to the
-paper's story, on top of a first fit that had settled slightly off). The leading
-candidates of the first screening that act at another place than the first effect (and
-are not its rivals) are screened again against the first effect's model
-(:meth:`.evaluate.Evaluator.rebased`: the same cache), the best SECOND_FIT are fitted
+a second whenever one could pass the detection test added a spurious detent imbalance to
+the paper's story, on top of a first fit that had settled far along its valley). Every
+candidate that acts at another place than the first effect (and is not its rival) is
+screened again against the first effect's model (:meth:`.evaluate.Evaluator.rebased`: the
+same cache), the best SECOND_FIT are fitted
 with the first held at its optimum, the better kept, and it is added only when it
 passes the same tests as a first effect, now against the first effect's model: a chi^2
 drop beyond DETECT_MIN_DCHI2 + k ln n, net of its own plausibility prior penalty (two
@@ -15,7 +15,7 @@ effects are the less likely story: a second that needs an implausible change of 
 measured quantity must buy it with fit), and a held-out gain of HOLDOUT_MIN_GAIN. Its
 standard errors are conditional on the first effect's values. Once a second is added,
 the first is refitted on top of it (one coordinate-descent pass). :func:`best_pair`
-also starts from the best confirmed runner-up at another place, and keeps the better pair.
+also starts from each confirmed runner-up at another place, and keeps the best pair.
 """
 
 from __future__ import annotations
@@ -32,14 +32,14 @@ from mgs_mj.diagnose.fit import (
     Screen,
     fit_effect,
     fitted,
-    noise_floor,
     penalised,
     screen,
 )
 from mgs_mj.diagnose.priors import prior_penalty
 
-SECOND_SCREEN = 6
-"""Candidates of the first screening screened again for a second effect."""
+SECOND_LOOK = 0.5
+"""A second effect is looked for when the first leaves chi^2 + prior penalty above this
+fraction of its n features (:func:`look_for_second`)."""
 SECOND_FIT = 2
 """Of those, the best by the new screening refined (the lower penalised chi^2 is kept): the
 screening grid alone can rank a stand-in first on top of the first effect's model."""
@@ -98,15 +98,27 @@ def _refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
     return refit if refit.chi2 < second.chi2 - 1.0 else None
 
 
+def look_for_second(first: Fit, n: int) -> bool:
+    """Whether ``first`` leaves more misfit than a single effect that is the whole truth does
+    once fitted: chi^2 + prior penalty above SECOND_LOOK n. Calibrated on the development
+    seeds' proof cases (docs/diagnosis.md, "Two effects at once"): a true single effect left
+    at most 0.43 n (spring stiffness, seed 97), the paper's story 0.05-0.31 n once two-parameter
+    fits walk their valley (:func:`.local.profile`), while the single effect named in each
+    two-effect case that stopped there left 1.11-1.46 n. The noise floor n + 3 sqrt(2n), the
+    gate before, is far looser: a stand-in single effect fits under it."""
+    return first.chi2 + first.prior > SECOND_LOOK * n
+
+
 def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int) -> tuple[list, str]:
-    """(the candidates to screen for a second effect on top of ``first``, why none are: "" when
-    the first alone explains the data)."""
-    if first.chi2 + first.prior <= noise_floor(n):  # the first alone explains the data: Occam
+    """(the candidates to screen for a second effect on top of ``first``: every one at another
+    place, whatever its rank in the first screening; why none are: "" when the first alone
+    explains the data)."""
+    if not look_for_second(first, n):  # the first alone explains the data: Occam
         return [], ""
     if first.effect.imu_only:  # an excitation transform: not composable with another model here
         return [], "not looked for: the first effect is an excitation transform"
     pool = [s.effect for s in screens
-            if s.effect.place != first.effect.place and s.effect.id not in excluded][:SECOND_SCREEN]
+            if s.effect.place != first.effect.place and s.effect.id not in excluded]
     return pool, "" if pool else "no candidate at another place to try"
 
 
@@ -189,18 +201,20 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
               say: Callable[[str], None]) -> tuple[Fit, Second, str]:
     """The first effect and the second on top of it: the winner's, or, when a runner-up that
     was detected and confirmed at another place makes a better pair (a lower penalised score,
-    :func:`_total`), the runner-up's; then the swap step (:func:`_swap`). Forward selection
-    from the winner alone can start from a stand-in: with viscous loss on the weight and a
-    softer spring hidden, weight dry friction fits best alone, and nothing at another place
-    completes it.
+    :func:`_total`), the runner-up's (every such runner-up is tried); then the swap step
+    (:func:`_swap`). Forward selection from the winner alone can start from a stand-in: with
+    viscous loss on the weight and a softer spring hidden, weight dry friction fits best
+    alone, and nothing at another place completes it. A stand-in at the place of one hidden
+    effect also keeps that effect out of its own pool: with weight dry friction and a wider
+    deadband hidden (seed 2027, two-effect case 5), ratchet friction wins alone, and only a
+    search from weight dry friction (a confirmed runner-up) can add the deadband.
 
     Returns (first, its second-effect search, why the pair replaced the winner or "")."""
     w = sel.winner
     firsts = [(w, [w.effect.id, *(r.effect.id for r in sel.rivals)])]
     if _second_pool(w, screens, firsts[0][1], n)[0]:  # the winner leaves enough misfit to look for a second:
-        alt = [f for f in sel.ranked  # try the best other first too (side by side)
-               if f is not w and f.effect.place != w.effect.place and f.effect.id in sel.confirmed]
-        firsts += [(alt[0], [alt[0].effect.id])] if alt else []
+        firsts += [(f, [f.effect.id]) for f in sel.ranked  # start from the other firsts too (side by side)
+                   if f is not w and f.effect.place != w.effect.place and f.effect.id in sel.confirmed]
     seconds = ev.concurrently(lambda fe: second_effect(ev, fe[0], screens, fe[1], n, say), firsts)
     tries = [(f, s) for (f, _), s in zip(firsts, seconds, strict=True)]
     first, second = min(tries, key=lambda t: _total(*t, n))

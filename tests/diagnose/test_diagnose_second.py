@@ -6,6 +6,7 @@ import numpy as np
 
 from mgs_mj.diagnose import second as second_mod
 from mgs_mj.diagnose.fit import Fit, Screen
+from mgs_mj.diagnose.grammar import by_id
 from mgs_mj.params import Params
 
 N = 78
@@ -91,3 +92,43 @@ def test_the_swap_step_replaces_a_stand_in_first_when_the_pair_fits_better(monke
     assert second.misfit(first) == (16.2, 25.0) and "detent_torque in place of detent_imbalance" in why
     monkeypatch.setattr(second_mod, "_swapped", lambda ev, alt, second: swapped(ev, alt, second, chi2=60.0))
     assert second_mod.best_pair(SERIAL, sel, [], N, lambda msg: None)[0] is imbalance
+
+
+def test_a_second_is_looked_for_above_half_the_features_not_only_beyond_the_noise_floor(confirmed_fit):
+    """Seed 2027's two-effect case 7: the spring alone leaves chi2 115.4 over 79 features, under
+    the noise floor (79 + 3 sqrt(158) = 116.7) but far above what a true single effect leaves."""
+    from mgs_mj.diagnose.fit import noise_floor
+
+    spring = confirmed_fit("spring_stiffness", 115.4, k_Nm_per_rad=0.9 * Params.nominal().k_Nm_per_rad)
+    assert spring.chi2 + spring.prior < noise_floor(79)
+    assert second_mod.look_for_second(spring, 79)
+    assert second_mod._second_pool(spring, [Screen(by_id("weight_viscous"), np.zeros(1), {}, 0.0, 0.0, {})],
+                                   ["spring_stiffness"], 79)[0]
+    assert not second_mod.look_for_second(confirmed_fit("spring_stiffness", 30.0), 79)
+
+
+def test_every_confirmed_runner_up_at_another_place_starts_a_pair_search(monkeypatch, confirmed_fit):
+    """Seed 2027's two-effect case 5: ratchet friction wins alone; weight eccentricity and weight
+    dry friction are confirmed runners-up; only the search from dry friction finds its deadband."""
+    from mgs_mj.diagnose.fit import select
+
+    base = Params.nominal()
+    ratchet = confirmed_fit("ratchet_coulomb", 85.4, T_r_Nm=2.7e-5)
+    ecc = confirmed_fit("weight_eccentricity", 86.0)
+    coulomb = confirmed_fit("weight_coulomb", 114.2, T_c_Nm=1.5 * base.T_c_Nm)
+    deadband = confirmed_fit("deadband", 6.0, deadband_deg=4.0)
+    sel = select([ratchet, ecc, coulomb], 170.2, N)
+    assert sel.winner is ratchet and set(sel.confirmed) == {"ratchet_coulomb", "weight_eccentricity",
+                                                            "weight_coulomb"}
+    started = []
+
+    def fake_second(ev, first, screens, excluded, n, say):
+        started.append(first.effect.id)
+        return second_mod.Second(deadband if first is coulomb else None, "", [])
+
+    monkeypatch.setattr(second_mod, "second_effect", fake_second)
+    monkeypatch.setattr(second_mod, "_swap", lambda ev, sel, first, second, n, say: (first, second, ""))
+    screens = [Screen(by_id(e), np.zeros(1), {}, 0.0, 0.0, {}) for e in ("deadband", "flux")]
+    first, second, why = second_mod.best_pair(SERIAL, sel, screens, N, lambda msg: None)
+    assert sorted(started) == ["ratchet_coulomb", "weight_coulomb", "weight_eccentricity"]
+    assert first is coulomb and second.fit is deadband

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mgs_mj.diagnose import second
+
 SCRIPT = Path(__file__).resolve().parents[2] / "experiments" / "discrepancy_proof.py"
 
 
@@ -34,7 +36,8 @@ def test_cases_are_reproducible_and_independent_of_how_many_are_run():
 
 @pytest.mark.slow
 def test_the_papers_story_and_a_control(tmp_path, capsys):
-    """Viscous baseline vs Coulomb data names Coulomb friction and recovers T_c ~ 7.5e-5 N m;
+    """Viscous baseline vs Coulomb data names Coulomb friction, recovers T_c ~ 7.5e-5 N m and
+    fits well enough not to look for a second effect;
     a control from the independent scipy integrator is not missing physics."""
     proof = _proof()
     assert proof.main(["--cases", "2", "--short", "--workers", "2", "--out", str(tmp_path),
@@ -47,6 +50,9 @@ def test_the_papers_story_and_a_control(tmp_path, capsys):
     assert story["found"] == "weight_coulomb"
     assert story["parameters"]["T_c_Nm"]["value"] == pytest.approx(7.5e-5, rel=0.2)
     assert story["held_out_gain"] > 9
+    # the two-parameter fit walks its T_c-b_m valley (local.profile): left at chi2 67.6 without
+    # it, it must leave less than a true single effect does (second.look_for_second)
+    assert story["chi2_after"] < second.SECOND_LOOK * story["n_features"]
     assert control["spec"]["integrator"] == "reference" and control["found"] == "none"
     # resumable: a second run finds both cases done and runs nothing
     assert proof.main(["--cases", "2", "--short", "--workers", "1", "--out", str(tmp_path)]) == 0
