@@ -41,7 +41,7 @@ def check(seed: int, short: bool, workers: int) -> str:
     truth = spec["truth"]
     with Evaluator(measured, base, workers=workers) as ev:
         fit = fit_effect(effect, ev, screen([effect], ev)[0])
-        true_chi2 = ev.one(Model(base.replace(**truth)), dict(truth), (0.0, 0.0)).total()[0]
+        true_chi2 = ev.one(Model(proof.truth_params(spec)), dict(truth), (0.0, 0.0)).total()[0]
     n = sum(len(k) for k in ev.keys)
     err = ", ".join(f"{k} {100 * (v / truth[k] - 1):+.1f} % (+-{100 * fit.stderr[k] / truth[k]:.1f} %)"
                     for k, v in fit.best.values.items())

@@ -226,13 +226,14 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     base = ev.base
     best, seen, n_eval = _refine(effect, ev, start)
     spacing = grid_spacing(effect, base)
-    if len(effect.params) == 2:
-        alt, pts = profile(ev, effect, best, spacing)
-        n_eval += len(pts) + 2
-        if alt.total()[0] < best.total()[0] - 1.0:
-            best, seen = alt, seen + pts
-    chi2, gi = best.total()
     probes = fd_probes(ev, effect, best)
+    if len(effect.params) == 2:
+        alt, pts = profile(ev, effect, best, spacing, probes)
+        n_eval += len(pts)
+        if alt.total()[0] < best.total()[0] - 1.0:
+            n_eval += len(probes)
+            best, seen, probes = alt, seen + pts, fd_probes(ev, effect, alt)
+    chi2, gi = best.total()
     r0 = best.vector(ev.rows, gi)
     J = np.column_stack([(p.vector(ev.rows, gi) - r0) / (p.u[j] - best.u[j]) for j, p in enumerate(probes)])
     fit = Fit(effect, best, chi2, float(GAIN_GRID[gi]), {}, J, n_eval + len(probes),

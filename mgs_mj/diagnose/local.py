@@ -62,9 +62,11 @@ def fd_probes(ev: Evaluator, effect: Effect, at: Evaluation) -> list[Evaluation]
     return ev.evaluate(reqs)
 
 
-def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float) -> tuple[Evaluation, list[Evaluation]]:
+def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
+            probes: Sequence[Evaluation]) -> tuple[Evaluation, list[Evaluation]]:
     """The profile stage of a two-parameter fit: chi^2 minimised over the narrow parameter (the
-    one whose grid spacing moves the residuals more, by forward differences at ``cur``) by a
+    one whose grid spacing moves the residuals more, by the forward differences ``probes`` at
+    ``cur``, :func:`fd_probes`) by a
     bounded line search over +-1/2 grid spacing, at PROFILE_POINTS values of the broad one over
     +-1 grid spacing. Returns the best point seen and the points evaluated.
 
@@ -77,7 +79,7 @@ def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float) -> t
     _, gi = cur.total()
     r0 = cur.vector(ev.rows, gi)
     moves = [np.linalg.norm(p.vector(ev.rows, gi) - r0) / abs(p.u[j] - u0[j])
-             for j, p in enumerate(fd_probes(ev, effect, cur))]
+             for j, p in enumerate(probes)]
     narrow = int(np.argmax(moves))
     broad = 1 - narrow
     a, b = max(lo[narrow], u0[narrow] - spacing / 2), min(hi[narrow], u0[narrow] + spacing / 2)

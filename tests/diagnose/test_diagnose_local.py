@@ -5,7 +5,7 @@ import numpy as np
 from mgs_mj.diagnose.compare import GAIN_GRID
 from mgs_mj.diagnose.evaluate import Evaluation, grid_spacing
 from mgs_mj.diagnose.grammar import by_id
-from mgs_mj.diagnose.local import profile
+from mgs_mj.diagnose.local import fd_probes, profile
 from mgs_mj.params import Params
 
 C, B_STAR = 3.0, 2.0
@@ -39,7 +39,8 @@ def test_the_profile_walks_the_valley_to_its_floor():
     effect = by_id("weight_coulomb").for_baseline(ev.base)
     assert [p.name for p in effect.params] == ["T_c_Nm", "b_m_Nms"]
     stuck = ev.one(None, {}, (C - 0.5 * 2.6, 2.6))  # on the valley's line, 0.6 along it from the floor
-    best, seen = profile(ev, effect, stuck, grid_spacing(effect, ev.base))
+    probes = fd_probes(ev, effect, stuck)
+    best, seen = profile(ev, effect, stuck, grid_spacing(effect, ev.base), probes)
     assert best.total()[0] < 0.25 * stuck.total()[0]
     assert abs(best.u[1] - B_STAR) < 0.25 and abs(best.u[0] + 0.5 * best.u[1] - C) < 0.01
     assert len(seen) <= 50 and ev.n == len(seen) + 3  # the start, two forward differences, the line searches
