@@ -324,6 +324,7 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "runners_up": [{k: r.get(k) for k in ("effect", "parameters", "chi2", "penalised_chi2", "held_out_gain",
                                                   "why_lost")} for r in doc["runners_up"][:3]],
             "ambiguous_with": [r["id"] for r in doc["ambiguous_with"]],
+            "form_rivals": [r["id"] for r in doc["ambiguous_with"] if r["rival_form"]],
             "diagnose_s": doc["wall_s"], "diagnose_cpu_s": cpu, "generate_s": t_gen, "n_runs": doc["n_runs"],
             "integrators_used": used,
             "n_recordings": len(spec["conditions"]),

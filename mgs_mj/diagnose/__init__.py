@@ -31,7 +31,8 @@ import numpy as np
 
 from mgs_mj.diagnose.compare import MODEL_STEPS, describe_location, locate, measure
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
-from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select
+from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, noise_floor, screen, select
+from mgs_mj.diagnose.forms import FormRival, adopt_better, explanation_rivals
 from mgs_mj.diagnose.grammar import by_id, candidates
 from mgs_mj.diagnose.inputs import load_recordings
 from mgs_mj.diagnose.limits import limit_search
@@ -105,7 +106,8 @@ class Search:
     """What the search found: the baseline's fit and where it misfits, the screened and
     fitted candidates and the selection among them, with their fit metrics, and each
     candidate's detection limit (:func:`.limits.limit_search`) and the search for a
-    second effect on top of the first (:mod:`.second`); ``explained`` is the whole
+    second effect on top of the first (:mod:`.second`), and the named effects' rival forms at
+    their places (:mod:`.forms`); ``explained`` is the whole
     explanation's evaluation (None without a winner) and ``stationarity`` the time-split
     test (:mod:`.stationarity`, run by :func:`diagnose`) of it, or of the baseline without one."""
 
@@ -124,6 +126,7 @@ class Search:
     next_experiment: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     explained: Evaluation | None = None
     stationarity: Stationarity | None = None
+    form_rivals: list[FormRival] = dataclasses.field(default_factory=list)
 
 
 def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], None]) -> Search:
@@ -151,20 +154,35 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
             f"{fmt_params(param_doc(f, base))}")
     say(f"detection limits of {len(cands)} effects")
     sel = select(fits, chi2_0, n)
-    after, second, last = None, None, None
+    after, second, last, forms = None, None, None, []
     if sel.winner is not None:
         first, second, why = best_pair(ev, sel, screens, n, say)
         if first is not sel.winner:  # a runner-up's pair explains more: it is the story told
             reasons = {k: v for k, v in sel.reasons.items() if k != first.effect.id}
             sel = dataclasses.replace(sel, winner=first, rivals=[], reasons={**reasons, sel.winner.effect.id: why})
+        if sum(second.misfit(sel.winner)) <= noise_floor(n):  # else the verdict is "unexplained"
+            say("fitting the named effects' rival forms at their places")
+            forms = explanation_rivals(ev, sel.winner, second, cands, n, known=sel.ranked, say=say)
+            sel, second, forms = adopt_better(ev, sel, second, forms, n)
         last = sel.winner.best if second.fit is None else second.final.best
         after = fit_metrics(last, ev)
         after["located"] = locate(fit_residuals(last, ev), specs)
-    proposals = []
-    if sel.rivals and not sel.winner.effect.imu_only:
-        say(f"simulating the next experiment that would tell {sel.winner.effect.id} from its rivals")
-        proposals = next_experiment((sel.winner.effect.id, sel.winner.best.model),
-                                    [(r.effect.id, r.best.model) for r in sel.rivals if not r.effect.imu_only],
-                                    float(np.median([m.spec.sigma_v for m in ev.measured])))
+    proposals = _proposals(ev, sel, forms, last, say)
     return Search(base_eval, chi2_0, n, loc, screens, fits, sel, fit_metrics(base_eval, ev), after, ev.n_runs, limits,
-                  second, proposals, last)
+                  second, proposals, last, form_rivals=forms)
+
+
+def _proposals(ev: Evaluator, sel, forms: Sequence[FormRival], explained: Evaluation | None,
+               say: Callable[[str], None]) -> list[dict[str, Any]]:
+    """The next experiment (:mod:`.nextexp`) that would tell the winner from its rivals at other
+    places, or else the whole explanation from the first named effect's rival forms."""
+    if sel.rivals and not sel.winner.effect.imu_only:
+        named = (sel.winner.effect.id, sel.winner.best.model)
+        pairs = [(r.effect.id, r.best.model) for r in sel.rivals if not r.effect.imu_only]
+    elif forms:
+        named = (forms[0].instead_of, explained.model)
+        pairs = [(r.fit.effect.id, r.fit.best.model) for r in forms if r.instead_of == forms[0].instead_of]
+    else:
+        return []
+    say(f"simulating the next experiment that would tell {named[0]} from its rivals")
+    return next_experiment(named, pairs, float(np.median([m.spec.sigma_v for m in ev.measured])))

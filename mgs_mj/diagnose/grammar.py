@@ -63,6 +63,12 @@ FORMS = {
     "eccentricity": "eccentricity (imbalance)", "offset": "offset (excitation transform)",
 }
 """Form id -> plain name."""
+FAMILIES = {"loss": ("coulomb", "viscous", "quadratic")}
+"""Families of forms that, at one place, take energy from the same motion and differ only in
+how it depends on speed (dry friction: not at all; viscous damping: in proportion; a
+speed-squared drag: as its square), which the recordings' integrated features (pulse rate,
+count, energy) see only through the spread of speeds they cover. A named effect's family
+members at its place are its rival forms (:mod:`.forms`)."""
 
 
 @functools.cache
@@ -183,6 +189,13 @@ def by_id(effect_id: str) -> Effect:
         if e.id == effect_id:
             return e
     raise ValueError(f"unknown effect {effect_id!r} (known: {', '.join(e.id for e in candidates())})")
+
+
+def same_family(a: Effect, b: Effect) -> bool:
+    """Whether ``b`` is a rival form of ``a``: another candidate at the same place whose form
+    is in the same family of :data:`FAMILIES` (the forms compared by their plain names)."""
+    families = [{FORMS[f] for f in forms} for forms in FAMILIES.values()]
+    return a.id != b.id and a.place == b.place and any({a.form, b.form} <= fam for fam in families)
 
 
 def cell_of(effect_id: str) -> tuple[str, str]:

@@ -232,13 +232,14 @@ def _rivals_html(doc: dict[str, Any]) -> list[str]:
     """The rivals the data cannot tell from the named effect, as a heading and a table (none: [])."""
     if not doc["ambiguous_with"]:
         return []
-    rows = [[r["id"], r["name"], _params_txt(r["parameters"])] for r in doc["ambiguous_with"]]
+    rows = [[r["id"], r["name"], r["instead_of"], _params_txt(r["parameters"])] for r in doc["ambiguous_with"]]
     margin = doc["thresholds"]["ambiguous_dchi2"]
     nxt = [[c["freq_hz"], c["amp_deg"], c["load_ohm"], c["duration_s"],
             ", ".join(f"{k}: {v:.1f}" for k, v in c["separation_sigma"].items())] for c in doc["next_experiment"]]
-    return [f"<h2>Equally good explanations</h2><p>These recordings cannot tell the named effect from these "
-            f"rivals (penalised chi2 within {margin:g}); see the runners-up for their fit.</p>",
-            _table(rows, ["effect", "place and form", "fitted parameters"]),
+    return [f"<h2>Equally good explanations</h2><p>These recordings cannot tell the named effects from these "
+            f"rivals (penalised chi2 within {margin:g}; a rival form at a named effect's place is fitted with "
+            f"the pair's other effect held); see the runners-up for their fit.</p>",
+            _table(rows, ["effect", "place and form", "in place of", "fitted parameters"]),
             *(["<h3>The next experiment</h3><p>Bench runs that would tell them apart (simulated: the named "
                "effect's fit as the truth, each rival's misfit in noise units):</p>",
                _table(nxt, ["swing [Hz]", "amplitude [deg]", "load [ohm]", "length [s]", "separation [sigma]"])]

@@ -91,7 +91,7 @@ def _refit(ev: Evaluator, fit: Fit, on: Evaluation, chi2: float) -> Fit:
     return fit_effect(effect, view, Screen(effect, u_base(effect, view.base), {}, chi2, chi2, {}))
 
 
-def _refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
+def refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
     """The first effect refitted with the second held at its optimum (a first fitted alone
     absorbs part of the second's signature), or None when that does not lower chi^2 by at least 1."""
     refit = _refit(ev, first, second.best, second.chi2)
@@ -143,7 +143,7 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     if not fit.held_out_gain >= HOLDOUT_MIN_GAIN:
         return Second(None, f"the best second candidate, {fit.effect.id}, is not confirmed on held-out "
                             f"recordings (gain {fit.held_out_gain:.1f} < {HOLDOUT_MIN_GAIN:g})", tried)
-    refit = _refit_first(ev, first, fit)
+    refit = refit_first(ev, first, fit)
     again = f"; with {first.effect.id} refitted on top of it chi2 is {refit.chi2:.1f}" if refit else ""
     return Second(fit, f"on top of {first.effect.id} it lowers chi2 from {first.chi2:.1f} to {fit.chi2:.1f} and "
                        f"validates on held-out recordings (gain {fit.held_out_gain:.1f}){again}", tried, refit)

@@ -42,6 +42,8 @@ class Diagnosis:
         rivals: confirmed effects the data hardly tell apart from the named one (their
             penalised chi^2 within AMBIGUOUS_DCHI2 of its): the ``ambiguous_with`` list.
         rival_parameters: {rival id: its parameter document (as ``parameters``)}.
+        rival_of: {rival id: id of the named effect it could replace} of the rival forms at the
+            named effects' places (:mod:`.forms`); any other rival could replace the winner.
         detection_limits: per candidate effect and direction, the smallest change these
             recordings would have revealed (:func:`.limits.limit_search`).
         second: the search for a second effect on top of the first (:mod:`.second`):
@@ -79,6 +81,7 @@ class Diagnosis:
     n_runs: int
     rivals: list[str] = dataclasses.field(default_factory=list)
     rival_parameters: dict[str, dict[str, dict[str, Any]]] = dataclasses.field(default_factory=dict)
+    rival_of: dict[str, str] = dataclasses.field(default_factory=dict)
     detection_limits: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     second: dict[str, Any] | None = None
     next_experiment: list[dict[str, Any]] = dataclasses.field(default_factory=list)
@@ -108,7 +111,9 @@ class Diagnosis:
             "effect_info": None if self.effect is None else _effect_info(self.effect),
             "parameters": self.parameters, "located": self.located, "before": self.before,
             "after": self.after, "held_out_gain": self.held_out_gain, "runners_up": self.runners_up,
-            "ambiguous_with": [_rival_doc(r, self.rival_parameters.get(r, {})) for r in self.rivals],
+            "ambiguous_with": [{**_rival_doc(r, self.rival_parameters.get(r, {})),
+                                "instead_of": self.rival_of.get(r, self.effect), "rival_form": r in self.rival_of}
+                               for r in self.rivals],
             "screened": self.screened, "detection_limits": self.detection_limits,
             "second_effect_search": self.second, "next_experiment": self.next_experiment,
             "closest": self.closest, "stationarity": self.stationarity,
@@ -363,6 +368,30 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
         if f2.implausible:  # out of the grammar a pair can mimic what neither is (e.g. a diode drop)
             expl += (f" Beware: the second {f2.implausible}; the pair may stand in for physics outside "
                      f"the catalogue.")
+    forms = [r for r in found.form_rivals if r.fit.effect.id not in {x.effect.id for x in rivals}]
+    if forms:
+        if not rivals:
+            expl = f"Ambiguous: {expl[:1].lower()}{expl[1:]}"
+            if found.next_experiment:
+                expl += f" To tell them apart: {proposal_sentence(forms[0].instead_of, found.next_experiment[0])}."
+        expl += _forms_sentence(forms, n, base)
+    everyone = [*rivals, *(r.fit for r in forms)]
     return Diagnosis("missing_physics", w.effect.id, expl, params, after=found.after, held_out_gain=w.held_out_gain,
-                     best_eval=best, rivals=[r.effect.id for r in rivals], second=second,
-                     rival_parameters={r.effect.id: param_doc(r, base) for r in rivals}, **common)
+                     best_eval=best, rivals=[r.effect.id for r in everyone], second=second,
+                     rival_parameters={r.effect.id: param_doc(r, base) for r in everyone},
+                     rival_of={r.fit.effect.id: r.instead_of for r in forms}, **common)
+
+
+def _forms_sentence(forms, n: int, base: Params) -> str:
+    """The named effects' rival forms at their places (:mod:`.forms`), a sentence per named effect."""
+    out = ""
+    for named in dict.fromkeys(r.instead_of for r in forms):
+        mine = [r for r in forms if r.instead_of == named]
+        held = f" beside {mine[0].held} (each pair refitted in turn)" if mine[0].held else ""
+        names = "; ".join(f"{r.fit.effect.plain} ({r.fit.effect.id}: {fmt_params(param_doc(r.fit, base))}, "
+                          f"penalised chi2 {r.score:.1f})" for r in mine)
+        out += (f" These recordings do not pin down the form of {by_id(named).plain} ({named}{held}: penalised "
+                f"chi2 {mine[0].named_score:.1f}): {names} fits about as well (within {AMBIGUOUS_DCHI2:g}, or "
+                f"better); the forms take energy from the same motion and differ only in how the loss grows with "
+                f"speed.")
+    return out

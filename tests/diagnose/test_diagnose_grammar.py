@@ -77,3 +77,17 @@ def test_every_generated_candidate_changes_the_simulation_and_the_audit_closes(e
     a, b = (run(BenchExcitation(1.5, 25.0), m, 550.0, 4.0) for m in (base, model))
     assert abs(b.audit["closure_rel"]) < 0.05
     assert b.audit["load_J"] != pytest.approx(a.audit["load_J"], rel=1e-3)
+
+
+def test_rival_forms_are_the_loss_family_at_the_same_place_only():
+    from mgs_mj.diagnose.grammar import same_family
+
+    def rivals(eid, cands=None):
+        return sorted(b.id for b in (cands or candidates()) if same_family(by_id(eid), b))
+
+    assert rivals("weight_viscous") == ["weight_coulomb", "weight_quadratic_drag"]
+    assert rivals("rotor_quadratic_drag") == ["rotor_coulomb", "rotor_viscous"]
+    assert rivals("ratchet_coulomb") == []  # the rectifier's friction has no other loss form there
+    assert rivals("flux") == [] and rivals("spring_stiffness") == []  # not a loss form
+    left_out = candidates(without=["weight_viscous"])  # the stand-in keeps its place and form
+    assert rivals("cell_weight_viscous", left_out) == ["weight_coulomb", "weight_quadratic_drag"]

@@ -11,6 +11,7 @@ from mgs_mj.diagnose import Search
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.evaluate import Evaluation
 from mgs_mj.diagnose.fit import AMBIGUOUS_DCHI2, Fit, penalised, select
+from mgs_mj.diagnose.forms import FormRival
 from mgs_mj.diagnose.grammar import by_id
 from mgs_mj.diagnose.priors import prior_penalty
 from mgs_mj.diagnose.report import headline
@@ -29,12 +30,12 @@ def _fake(effect_id, chi2, held_out=100.0):
                held_out_gain=held_out)
 
 
-def _diagnosis(fits, chi2_0=300.0, proposals=(), second=None):
+def _diagnosis(fits, chi2_0=300.0, proposals=(), second=None, form_rivals=()):
     base = Params.nominal()
     ev0 = Evaluation({}, (), Model(base), [], [])
     found = Search(ev0, chi2_0, N, {"summary": "the pulse waveform"}, [], fits, select(fits, chi2_0, N),
                    {"chi2": chi2_0}, {"chi2": min(f.chi2 for f in fits)}, 0, next_experiment=list(proposals),
-                   second=second)
+                   second=second, form_rivals=list(form_rivals))
     return make_diagnosis(found, "hybrid", base, [], [], [], 0.0)
 
 
@@ -51,6 +52,8 @@ def test_a_rival_within_the_margin_makes_the_verdict_ambiguous_and_says_so():
     assert first["place"] == "rotor" and first["form"] == "speed-squared drag"
     assert first["parameters"]["b_gt2_Nms2"]["unit"] == "N m s^2"
     assert [r["id"] for r in doc["ambiguous_with"]] == ["coil_inductance"]
+    rival = doc["ambiguous_with"][0]
+    assert rival["instead_of"] == "rotor_quadratic_drag" and not rival["rival_form"]
     assert doc["ambiguous_with"][0]["place"] == "circuit" and doc["ambiguous_with"][0]["parameters"]
     words, _ = headline(d)
     assert words == "Ambiguous" and d.explanation.startswith("Ambiguous")
@@ -59,6 +62,20 @@ def test_a_rival_within_the_margin_makes_the_verdict_ambiguous_and_says_so():
     assert doc["next_experiment"] == [proposal]
     assert ("To tell them apart: a 10 s bench run at 2 Hz, 18 deg, 550 ohm would separate rotor_quadratic_drag "
             "from coil_inductance by 7.0 sigma") in d.explanation
+
+
+def test_a_rival_form_at_the_named_place_makes_the_verdict_ambiguous_and_names_what_it_replaces():
+    named, other = _fake("weight_quadratic_drag", 30.0), _fake("weight_viscous", 31.0)
+    rival = FormRival("weight_quadratic_drag", other, penalised(other, N), penalised(named, N))
+    d = _diagnosis([named], form_rivals=[rival])
+    doc = json.loads(json.dumps(d.to_json(), allow_nan=False))
+    assert doc["verdict"] == "missing_physics" and doc["effect"] == "weight_quadratic_drag" and d.ambiguous
+    assert [(r["id"], r["instead_of"], r["rival_form"]) for r in doc["ambiguous_with"]] == [
+        ("weight_viscous", "weight_quadratic_drag", True)]
+    assert doc["ambiguous_with"][0]["parameters"]["b_m_Nms"]["unit"] == "N m s"
+    assert headline(d)[0] == "Ambiguous" and d.explanation.startswith("Ambiguous: the baseline")
+    assert "do not pin down the form of speed-squared drag on the oscillating weight" in d.explanation
+    assert "viscous damping on the oscillating weight (weight_viscous" in d.explanation
 
 
 def test_a_rival_beyond_the_margin_leaves_one_confident_name():
