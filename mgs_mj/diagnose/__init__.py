@@ -181,7 +181,7 @@ def _proposals(ev: Evaluator, sel, forms: Sequence[FormRival], explained: Evalua
         pairs = [(r.effect.id, r.best.model) for r in sel.rivals if not r.effect.imu_only]
     elif forms:
         named = (forms[0].instead_of, explained.model)
-        pairs = [(r.fit.effect.id, r.fit.best.model) for r in forms if r.instead_of == forms[0].instead_of]
+        pairs = [(r.fit.effect.id, (r.refit or r.fit).best.model) for r in forms if r.instead_of == forms[0].instead_of]
     else:
         return []
     say(f"simulating the next experiment that would tell {named[0]} from its rivals")

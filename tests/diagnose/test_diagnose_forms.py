@@ -131,3 +131,23 @@ def test_a_worse_rival_form_changes_nothing():
     sel0 = _selection(named)
     sel, _, out = forms.adopt_better(_View(), sel0, Second(None, "", []), rivals, N)
     assert sel is sel0 and out == rivals
+
+
+def test_the_next_experiment_is_asked_to_tell_the_whole_explanation_from_each_rival_pair(monkeypatch):
+    import types
+
+    import mgs_mj.diagnose as diagnose_pkg
+
+    seen = {}
+    monkeypatch.setattr(diagnose_pkg, "next_experiment",
+                        lambda named, rivals, noise: seen.update(named=named, rivals=rivals, noise=noise) or ["ok"])
+    first, drag, viscous, refit = (_fit("detent_imbalance", 120.0), _fit("weight_quadratic_drag", 24.6),
+                                   _fit("weight_viscous", 25.0), _fit("detent_imbalance", 24.0))
+    refit.best = Evaluation({}, (0.0,), Model(Params.nominal().replace(detent_asym=0.3)), [], [])
+    assert refit.best.model != viscous.best.model
+    rival = FormRival("weight_quadratic_drag", viscous, 30.0, 29.0, "detent_imbalance", refit)
+    ev = types.SimpleNamespace(measured=[types.SimpleNamespace(spec=types.SimpleNamespace(sigma_v=0.02))])
+    explained = drag.best
+    out = diagnose_pkg._proposals(ev, _selection(first), [rival], explained, lambda msg: None)
+    assert out == ["ok"] and seen["named"] == ("weight_quadratic_drag", explained.model)
+    assert seen["rivals"] == [("weight_viscous", refit.best.model)] and seen["noise"] == 0.02
