@@ -19,8 +19,9 @@ to fine and derivative-free, on a chi^2 whose floors are first widened
   parameter, Nelder-Mead for two), the floors narrowed stage by stage to the true
   ones, then a regular design around their best point and the quadratic response
   surface through it (the valley's floor rather than the plateau the searches met);
-  a two-parameter fit then walks its valley (:func:`.local.profile`: line searches of the
-  narrow parameter at several values of the broad one) and moves when that fits better;
+  a two-parameter fit then walks its valley (:func:`.local.walk_valley`: profiles, line
+  searches of the narrow parameter at several values of the broad one, in turn while each
+  fits better);
   the standard errors come from the Gauss-Newton curvature, the surface and the
   spread of the points that fit about as well.
 * :func:`cross_validate` scores each recording held out: the effect is refitted on
@@ -57,7 +58,7 @@ from mgs_mj.diagnose.evaluate import (
     u_base,
     u_bounds,
 )
-from mgs_mj.diagnose.local import LOCAL_BUDGET, fd_probes, local_search, profile, response_surface
+from mgs_mj.diagnose.local import LOCAL_BUDGET, fd_probes, local_search, response_surface, walk_valley
 from mgs_mj.diagnose.priors import implausibility, prior_penalty
 from mgs_mj.params import Params
 
@@ -221,18 +222,15 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     design (it averages over chi^2's roughness); its vertex, when it lies inside the
     design and fits about as well as the best point, is the estimate (the smoothed
     minimum rather than the luckiest rough one). A two-parameter fit then walks its
-    valley (:func:`.local.profile`) and moves to the profile's best point when that fits better
-    by more than 1 (its error bars then come from the points around it)."""
+    valley (:func:`.local.walk_valley`: profiles in turn, each moving to its best point when that
+    fits better by more than 1; the error bars then come from the points around it)."""
     base = ev.base
     best, seen, n_eval = _refine(effect, ev, start)
     spacing = grid_spacing(effect, base)
     probes = fd_probes(ev, effect, best)
     if len(effect.params) == 2:
-        alt, pts = profile(ev, effect, best, spacing, probes)
-        n_eval += len(pts)
-        if alt.total()[0] < best.total()[0] - 1.0:
-            n_eval += len(probes)
-            best, seen, probes = alt, seen + pts, fd_probes(ev, effect, alt)
+        best, pts, probes, n_walk = walk_valley(ev, effect, best, spacing, probes)
+        seen, n_eval = seen + pts, n_eval + n_walk
     chi2, gi = best.total()
     r0 = best.vector(ev.rows, gi)
     J = np.column_stack([(p.vector(ev.rows, gi) - r0) / (p.u[j] - best.u[j]) for j, p in enumerate(probes)])

@@ -21,6 +21,8 @@ PROFILE_POINTS = 5
 """Values of the broad parameter a two-parameter fit's profile stage holds (over +-1 grid spacing)."""
 PROFILE_BUDGET = 10
 """Models evaluated at most by each of the profile stage's line searches."""
+PROFILE_WALKS = 4
+"""Profiles walked in turn at most (:func:`walk_valley`)."""
 
 
 def local_search(ev: Evaluator, effect: Effect, cur: Evaluation, soft: float, size: float, xtol: float,
@@ -100,6 +102,28 @@ def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
     held = np.unique(np.clip(u0[broad] + np.linspace(-spacing, spacing, PROFILE_POINTS), lo[broad], hi[broad]))
     seen = [x for pts in ev.concurrently(line, list(held)) for x in pts]
     return min([cur, *seen], key=lambda x: x.total()[0]), seen
+
+
+def walk_valley(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
+                probes: Sequence[Evaluation]) -> tuple[Evaluation, list[Evaluation], list[Evaluation], int]:
+    """Profiles (:func:`profile`) walked in turn along a two-parameter valley: each starts at the
+    last one's best point, as long as that fits better by more than 1 (at most PROFILE_WALKS).
+    One profile reaches +-1 grid spacing of the broad parameter; on seed 9494's paper's story
+    the fit stopped at chi^2 141.2 with T_c 49 % and b_m 217 % off, where the truth's is 1.3.
+
+    Returns (the best point, the points of the profiles it moved through, the forward
+    differences at the best point, how many points were evaluated)."""
+    seen: list[Evaluation] = []
+    n = 0
+    for _ in range(PROFILE_WALKS):
+        alt, pts = profile(ev, effect, cur, spacing, probes)
+        n += len(pts)
+        if not alt.total()[0] < cur.total()[0] - 1.0:
+            break
+        cur, probes = alt, fd_probes(ev, effect, alt)
+        seen += pts
+        n += len(probes)
+    return cur, seen, list(probes), n
 
 
 def response_surface(points: Sequence[Evaluation], centre: np.ndarray,
