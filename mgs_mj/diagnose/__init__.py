@@ -31,7 +31,7 @@ import numpy as np
 
 from mgs_mj.diagnose.compare import MODEL_STEPS, describe_location, locate, measure
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
-from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, noise_floor, screen, select
+from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select, within_floor
 from mgs_mj.diagnose.forms import FormRival, adopt_better, explanation_rivals
 from mgs_mj.diagnose.grammar import by_id, candidates
 from mgs_mj.diagnose.inputs import load_recordings
@@ -160,7 +160,7 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
         if first is not sel.winner:  # a runner-up's pair explains more: it is the story told
             reasons = {k: v for k, v in sel.reasons.items() if k != first.effect.id}
             sel = dataclasses.replace(sel, winner=first, rivals=[], reasons={**reasons, sel.winner.effect.id: why})
-        if sum(second.misfit(sel.winner)) <= noise_floor(n):  # else the verdict is "unexplained"
+        if within_floor(*second.misfit(sel.winner), n):  # else the verdict is "unexplained"
             say("fitting the named effects' rival forms at their places")
             forms = explanation_rivals(ev, sel.winner, second, cands, n, known=sel.ranked, say=say)
             sel, second, forms = adopt_better(ev, sel, second, forms, n)

@@ -344,6 +344,12 @@ def noise_floor(n: int) -> float:
     return n + 3.0 * math.sqrt(2.0 * n)
 
 
+def within_floor(chi2: float, prior: float, n: int) -> bool:
+    """Whether an explanation leaving ``chi2`` with prior penalty ``prior`` over n features fits
+    within the noise floor, the paper's measurements counted as data (docs/diagnosis.md)."""
+    return chi2 + prior <= noise_floor(n)
+
+
 def penalised(fit: Fit, n: int) -> float:
     """The penalised -2 ln likelihood: chi^2 + the plausibility prior's penalty (:mod:`.priors`)
     + the complexity term k ln n (BIC); docs/diagnosis.md."""

@@ -90,9 +90,10 @@ def form_rivals(view: Evaluator, named: Effect, cands: Sequence[Effect], n: int,
     out = []
     for eid, f in fits.items():
         if eid != named.id:
-            _say_rival(say, eid, named.id, None, penalised(f, n), ref, f.held_out_gain)
-            if f.held_out_gain >= HOLDOUT_MIN_GAIN and penalised(f, n) - ref < AMBIGUOUS_DCHI2:
-                out.append(FormRival(named.id, f, penalised(f, n), ref))
+            score = penalised(f, n)
+            _say_rival(say, eid, named.id, None, score, ref, f.held_out_gain)
+            if f.held_out_gain >= HOLDOUT_MIN_GAIN and score - ref < AMBIGUOUS_DCHI2:
+                out.append(FormRival(named.id, f, score, ref))
     return sorted(out, key=lambda r: r.score)
 
 

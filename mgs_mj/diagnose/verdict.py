@@ -10,7 +10,15 @@ from typing import Any
 
 from mgs_mj.diagnose.compare import GAIN_GRID, Measured, residuals
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
-from mgs_mj.diagnose.fit import AMBIGUOUS_DCHI2, DETECT_MIN_DCHI2, HOLDOUT_MIN_GAIN, Fit, noise_floor, penalised
+from mgs_mj.diagnose.fit import (
+    AMBIGUOUS_DCHI2,
+    DETECT_MIN_DCHI2,
+    HOLDOUT_MIN_GAIN,
+    Fit,
+    noise_floor,
+    penalised,
+    within_floor,
+)
 from mgs_mj.diagnose.grammar import by_id
 from mgs_mj.diagnose.inputs import Rejected
 from mgs_mj.diagnose.nextexp import proposal_sentence
@@ -335,7 +343,7 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
         verdict = "none" if within_noise(found) else "unexplained"
         return Diagnosis(verdict, None, _no_effect_sentence(found, desc, len(measured)), {}, after=None,
                          held_out_gain=None, best_eval=None, **common)
-    if sum(explanation_misfit(found)) > noise_floor(n):
+    if not within_floor(*explanation_misfit(found), n):
         closest = _closest_doc(found, base)
         return Diagnosis("unexplained", None, _short_sentence(found, desc, len(measured), closest), {},
                          after=None, held_out_gain=None, best_eval=None, closest=closest,
@@ -368,7 +376,8 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
         if f2.implausible:  # out of the grammar a pair can mimic what neither is (e.g. a diode drop)
             expl += (f" Beware: the second {f2.implausible}; the pair may stand in for physics outside "
                      f"the catalogue.")
-    forms = [r for r in found.form_rivals if r.fit.effect.id not in {x.effect.id for x in rivals}]
+    at_other_places = {x.effect.id for x in rivals}
+    forms = [r for r in found.form_rivals if r.fit.effect.id not in at_other_places]
     if forms:
         if not rivals:
             expl = f"Ambiguous: {expl[:1].lower()}{expl[1:]}"
