@@ -304,6 +304,24 @@ def _halves_clause(found) -> str:
             f"from rest.")
 
 
+def _beware(first: Fit, refit: Fit | None, second) -> str:
+    """The implausible changes of measured quantities the named explanation needs (its
+    "Beware" sentences: the first effect's, as refitted in the pair, and the second's), or ""."""
+    f2 = second.fit if second is not None else None
+    return "; ".join(f.implausible for f in (refit or first, f2) if f is not None and f.implausible)
+
+
+def _drifting_sentence(found, desc: str, n_recordings: int, closest: list[dict[str, Any]], needs: str) -> str:
+    """The explanation of an "unexplained" verdict whose closest explanation fits the recordings
+    as a whole, but only with an implausible change of a measured quantity, and fails the
+    time-split test: a drift (a channel gain, a coil warming up) mimicked by a static parameter."""
+    chi2, prior = explanation_misfit(found)
+    return (f"Unexplained: the baseline ({desc}) misfits the {n_recordings} recordings (chi2 {found.chi2_0:.1f} "
+            f"over {found.n} features, mostly in {found.located['summary']}). The closest explanation, "
+            f"{_closest_names(closest)}, fits them as a whole (chi2 {chi2:.1f}, prior penalty {prior:.1f}) only "
+            f"with what the paper measured changed ({needs}), " + _halves_clause(found))
+
+
 def _baseline_drift_sentence(found, desc: str, n_recordings: int) -> str:
     """The explanation of an "unexplained" verdict whose baseline fits the recordings as a whole
     but fails the time-split test."""
@@ -349,6 +367,12 @@ def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], rec
                          after=None, held_out_gain=None, best_eval=None, closest=closest,
                          second=_second_doc(found.second, w), **common)
     refit = found.second.first_refit if found.second is not None else None
+    needs = _beware(w, refit, found.second)
+    if drifts and needs:
+        closest = _closest_doc(found, base)
+        return Diagnosis("unexplained", None, _drifting_sentence(found, desc, len(measured), closest, needs), {},
+                         after=None, held_out_gain=None, best_eval=None, closest=closest,
+                         second=_second_doc(found.second, w), **common)
     params = param_doc(refit or w, base)  # the first's values in the whole explanation
     rivals = found.selection.rivals
     fit_txt = (f"shows mostly in {found.located['summary']}; with it chi2 falls from {found.chi2_0:.1f} to "

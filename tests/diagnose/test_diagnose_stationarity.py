@@ -85,3 +85,23 @@ def test_an_explanation_that_fits_is_named_and_its_time_split_reported(confirmed
     d = _verdict_of(700.0, drifting, [rc])
     assert d.verdict == "missing_physics" and d.effect == "coil_resistance"
     assert d.to_json()["stationarity"]["passed"] is False
+
+
+def test_an_implausible_explanation_whose_halves_disagree_is_unexplained(confirmed_fit):
+    """A gain falling over the run (out of the grammar) was named R_c x1.31 plus a rotor loss on
+    two held-out seeds (docs/diagnosis.md): a static parameter that the paper measured, moved
+    by 6 sigma, and halves that disagree. Together they make the verdict "unexplained"; each
+    alone does not (the implausible change is named with a warning, the failed halves reported)."""
+    from mgs_mj.diagnose.stationarity import Stationarity
+
+    base = Params.nominal()
+    rc = confirmed_fit("coil_resistance", 40.0, R_c_ohm=1.31 * base.R_c_ohm)
+    drifting = Stationarity(400.0, 40, {"run-0": (100.0, 20), "run-1": (300.0, 20)})
+    steady = Stationarity(30.0, 40, {"run-0": (30.0, 40)})
+    d = _verdict_of(700.0, drifting, [rc])
+    assert d.verdict == "unexplained" and d.effect is None and d.to_json()["effects"] == []
+    assert [c["id"] for c in d.to_json()["closest"]] == ["coil_resistance"]
+    assert "needs R_c x1.31" in d.explanation and "not their first and second halves alike" in d.explanation
+    assert "run-1" in d.explanation
+    d = _verdict_of(700.0, steady, [rc])
+    assert d.verdict == "missing_physics" and "Beware" in d.explanation
