@@ -204,7 +204,8 @@ class Residual:
     z: float
 
 
-def _floor(f: Feature) -> tuple[float, float]:
+def model_floor(f: Feature) -> tuple[float, float]:
+    """(relative, absolute) model-error floor of feature ``f`` (:data:`FLOORS`, by name, else family)."""
     return FLOORS.get(f.name, FLOORS.get(f.family, (0.0, 0.0)))
 
 
@@ -222,7 +223,7 @@ def residuals(record: str, rec: dict[str, Feature], sim: dict[str, Feature], gai
             out.append(Residual(record, name, f.family, f.part, a.value if a else math.nan,
                                 b.value * gain**b.gain_power if b else math.nan, math.nan, z))
             continue
-        rel, ab = _floor(a)
+        rel, ab = model_floor(a)
         s = b.value * gain**b.gain_power
         sigma = math.sqrt(a.se**2 + (b.se * gain**b.gain_power) ** 2 + (rel * abs(a.value)) ** 2 + ab**2)
         z = (a.value - s) / sigma if sigma > 0 else (0.0 if a.value == s else math.copysign(Z_CAP, a.value - s))
@@ -260,7 +261,7 @@ def z_by_gain(rec: dict[str, Feature], sim: dict[str, Feature], keys: Sequence[s
         if a is None or b is None:
             out[:, j] = MISSING_Z if a is not None else -MISSING_Z
             continue
-        rel, ab = _floor(a)
+        rel, ab = model_floor(a)
         s = b.value * GAIN_GRID**b.gain_power
         sigma = np.sqrt(a.se**2 + (b.se * GAIN_GRID**b.gain_power) ** 2 + (rel * abs(a.value)) ** 2 + ab**2)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -11,13 +11,17 @@ recorded-to-simulated ratio of the first half is compared with the second's:
     d_j = ln(rec1_j / sim1_j) - ln(rec2_j / sim2_j),    D = sum_j cap(d_j / s_j)^2
 
 with s_j^2 the sum of the four relative standard errors squared (the pulse-to-pulse
-scatter of each half). A static misfit in proportion (a channel gain, a model error
-common to the halves) cancels in d_j, so no model-error floor enters: under a static
-explanation D is chi^2 with m degrees of freedom (m features all four halves have),
+scatter of each half) plus each half's model-error floor (:data:`.compare.FLOORS`, relative
+to the recorded half's value) squared. A static misfit in proportion (a channel gain, a
+model error common to the halves) cancels in d_j; the floor covers what does not cancel (a
+fitted explanation a little off moves the start from rest and the steady swing apart: a
+true coil inductance plus a wider deadband, fitted within 8 %, gave D = 88.5 over 33
+features without it, 86.9 of it in one feature-rich 6-s recording). Under a static
+explanation D is then at most chi^2 with m degrees of freedom (m features all four halves have),
 judged by the same 3-sigma noise floor m + 3 sqrt(2m) as every fit
 (:func:`.fit.noise_floor`). The compared families are those of a pulse's size and shape
 (:data:`SPLIT_FAMILIES`): a half's pulse count and first pulse depend on where the window
-cuts the train, not on the physics. docs/diagnosis.md, "Does it hold over the whole run?".
+cuts the train, not on the physics. docs/diagnosis.md, "It must hold over the whole run".
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import RecordSpec, cap, simulate_record, with_noise
+from mgs_mj.diagnose.compare import RecordSpec, cap, model_floor, simulate_record, with_noise
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.features import Feature, voltage_features
 from mgs_mj.diagnose.fit import noise_floor
@@ -60,8 +64,10 @@ def split_statistic(rec: tuple[dict[str, Feature], dict[str, Feature]],
         return 0.0, 0
     v = np.array([[t[k].value for t in tables] for k in keys])
     rel = np.array([[t[k].se / t[k].value for t in tables] for k in keys])
+    floors = np.array([model_floor(rec[0][k]) for k in keys])  # (rel, abs) per feature
+    model2 = 2.0 * floors[:, 0] ** 2 + (floors[:, 1] / v[:, 0]) ** 2 + (floors[:, 1] / v[:, 2]) ** 2
     d = np.log(v[:, 0] / v[:, 1]) - np.log(v[:, 2] / v[:, 3])
-    z = cap(d / np.sqrt(np.sum(rel**2, axis=1)))
+    z = cap(d / np.sqrt(np.sum(rel**2, axis=1) + model2))
     return float(np.sum(z * z)), len(keys)
 
 

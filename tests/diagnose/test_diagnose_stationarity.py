@@ -1,9 +1,12 @@
 """The time-split test (mgs_mj.diagnose.stationarity): a static explanation passes, a
 drifting channel gain that a static parameter mimics does not."""
 
+import math
+
+import numpy as np
 import pytest
 
-from mgs_mj.diagnose.compare import MODEL_STEPS, measure
+from mgs_mj.diagnose.compare import FLOORS, MODEL_STEPS, cap, measure
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.features import Feature
 from mgs_mj.diagnose.fit import noise_floor
@@ -23,7 +26,11 @@ def test_split_statistic_cancels_a_static_proportional_misfit_and_sees_a_change(
     d_static, m = split_statistic((_table(1.1), _table(1.1)), rec)  # 10 % off in both halves
     assert m == 3 and d_static == pytest.approx(0.0, abs=1e-12)  # the timing family is not compared
     d_change, _ = split_statistic((_table(1.1), _table(0.9)), rec)  # off one way, then the other
-    assert d_change > 5 * noise_floor(m)  # each ratio 5 sigma apart (ln(1.1 / 0.9) / (2 x 0.02))
+    # each ratio ln(1.1 / 0.9) apart, over the four halves' 2 % and each recorded half's model-error floor
+    z = [math.log(1.1 / 0.9) / math.sqrt(4 * 0.02**2 + 2 * rel**2 + (ab / (1.1 * v)) ** 2 + (ab / (0.9 * v)) ** 2)
+         for rel, ab, v in ((*FLOORS["energy"], 8e-5), (*FLOORS["amplitude"], 1.2), (*FLOORS["frequency"], 600.0))]
+    assert d_change == pytest.approx(sum(float(cap(np.array(x))) ** 2 for x in z), rel=1e-12)
+    assert d_change > 3 * noise_floor(m)
 
 
 CONDS = (Condition("benchtop", 1.5, 25, 1200, 10), Condition("benchtop", 2.0, 25, 550, 10))
@@ -43,7 +50,7 @@ def test_a_static_resistance_change_passes_and_a_gain_drift_it_mimics_fails():
     static = _stationarity(rc, rc)  # recorded with a 4x finer step than the model's
     assert static.n > 20 and static.passed and static.statistic < static.n
     drift = _stationarity(base, rc, lambda t, v: v * (1.0 - 0.2 * t / t[-1]))
-    assert not drift.passed and drift.statistic > 3 * drift.floor
+    assert not drift.passed and drift.statistic > 1.5 * drift.floor  # measured: 119.5 against 58.7
     doc = drift.to_json()
     assert doc["passed"] is False and set(doc["per_record"]) == {"run-0", "run-1"}
 
