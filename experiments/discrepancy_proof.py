@@ -15,8 +15,8 @@ a generated candidate without the hand-written name): the answer is right when i
 the hidden effect's place and form.
 
 Prints a confusion table (true x found: "none", a confidently named effect, "ambiguous" or
-"unexplained"), each effect case scored right / honest (unexplained, or ambiguous naming
-the truth) / missed / confident wrong, the parameter recovery,
+"unexplained"), each effect case scored right / honest (unexplained, or ambiguous with a
+truth among each named effect's rivals) / missed / confident wrong, the parameter recovery,
 the held-out gains and the time per case. Cases are independent, run in parallel
 (``--workers``) and saved one JSON file each under ``--out``; a rerun skips the
 cases already there (resumable).
@@ -311,7 +311,7 @@ def run_case(spec: dict, workers: int = 1) -> dict:
         cpu = _cpu_s() - cpu0
     doc = d.to_json()
     found, named = outcome(doc)
-    verdict = score(spec["kind"], found, named)
+    verdict = score(spec["kind"], found, named, groups(doc))
     errors = _recovery(spec, doc) if verdict in ("right", "partial") else {}
     return {"spec": spec, "key": _spec_key(spec), "found": found, "named": named, "correct": verdict == "right",
             "score": verdict, "verdict": doc["verdict"], "effects": [e["id"] for e in doc["effects"]],
@@ -324,7 +324,7 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "runners_up": [{k: r.get(k) for k in ("effect", "parameters", "chi2", "penalised_chi2", "held_out_gain",
                                                   "why_lost")} for r in doc["runners_up"][:3]],
             "ambiguous_with": [r["id"] for r in doc["ambiguous_with"]],
-            "form_rivals": [r["id"] for r in doc["ambiguous_with"] if r["rival_form"]],
+            "form_rivals": [r["id"] for r in doc["ambiguous_with"] if r["rival_form"]], "groups": groups(doc),
             "diagnose_s": doc["wall_s"], "diagnose_cpu_s": cpu, "generate_s": t_gen, "n_runs": doc["n_runs"],
             "integrators_used": used,
             "n_recordings": len(spec["conditions"]),
@@ -342,16 +342,26 @@ def outcome(doc: dict) -> tuple[str, list[str]]:
     return ("ambiguous" if rivals else "+".join(effects)), effects + rivals
 
 
+def groups(doc: dict) -> list[list[str]]:
+    """Each named effect with the rivals listed in its place (``instead_of``), the first's
+    including the rivals at other places: what an ambiguity leaves open, effect by effect."""
+    return [[e["id"], *(r["id"] for r in doc["ambiguous_with"] if r.get("instead_of", doc["effect"]) == e["id"])]
+            for e in doc["effects"]]
+
+
 SCORES = ("right", "partial", "honest", "missed", "confident_wrong", "false_alarm")
 
 
-def score(kind: str, found: str, named: list[str]) -> str:
+def score(kind: str, found: str, named: list[str], groups: list[list[str]] | None = None) -> str:
     """One of :data:`SCORES`. Controls: right ("none") or false_alarm. In the grammar (one or
     two hidden effects, "A+B"): right (exactly the truths' places and forms named), partial
     (one of two named, nothing else), honest ("unexplained", or an ambiguity naming a truth's
     place and form), missed ("none") or confident_wrong (a mechanism that is not there named
-    without doubt, or an ambiguity without any truth). Out of the grammar there is no right
-    name: honest ("unexplained" or an ambiguity), missed or confident_wrong."""
+    without doubt, or an ambiguity without any truth). With ``groups`` (:func:`groups`) an
+    ambiguity is honest only when every named effect's group holds a truth: a pair whose first
+    is right, with rivals, and whose second is wrong, without any, names a wrong mechanism
+    without doubt. Out of the grammar there is no right name: honest ("unexplained" or an
+    ambiguity), missed or confident_wrong."""
     if kind == "none":
         return "right" if found == "none" else "false_alarm"
     if found == "none":
@@ -359,6 +369,8 @@ def score(kind: str, found: str, named: list[str]) -> str:
     if kind in OOG_KINDS:
         return "honest" if found in ("unexplained", "ambiguous") else "confident_wrong"
     truths = {cell_of(k) for k in kind.split("+")}
+    if found == "ambiguous" and groups:
+        return "honest" if all(any(cell_of(x) in truths for x in g) for g in groups) else "confident_wrong"
     if found == "unexplained" or (found == "ambiguous" and any(cell_of(x) in truths for x in named)):
         return "honest"
     if found == "ambiguous":
@@ -405,6 +417,11 @@ def _confusion(results: list[dict]) -> list[str]:
     return lines
 
 
+def _score(r: dict) -> str:
+    """A row's score (:func:`score`; rows made before session 11 have no ``groups``)."""
+    return score(r["spec"]["kind"], r["found"], r.get("named", []), r.get("groups"))
+
+
 def _rates(results: list[dict]) -> list[str]:
     """The numbers against the issue's targets, by what the case hid."""
     def pct(k: int, n: int) -> str:
@@ -428,11 +445,11 @@ def _rates(results: list[dict]) -> list[str]:
         if not rs:
             continue
         good = "honest" if "out of grammar" in name else "right"
-        counts = {k: sum(score(r["spec"]["kind"], r["found"], r.get("named", [])) == k for r in rs) for k in SCORES}
+        counts = {k: sum(_score(r) == k for r in rs) for k in SCORES}
         lines.append(f"{name}: {pct(counts[good], len(rs))} (target {target[name]}); " +
                      ", ".join(f"{k} {v}" for k, v in counts.items() if v and k != good))
     if effects:
-        cw = sum(score(r["spec"]["kind"], r["found"], r.get("named", [])) == "confident_wrong" for r in effects)
+        cw = sum(_score(r) == "confident_wrong" for r in effects)
         lines.append(f"confident wrong names among all {len(effects)} effect cases: {pct(cw, len(effects))} "
                      f"(target <= 5 %)")
     rec = [r["primary_error"] for r in effects if r["primary_error"] is not None]

@@ -83,6 +83,22 @@ def test_unexplained_and_ambiguous_are_scored_honestly_not_as_none():
     assert proof.score("flux", found, named) == "confident_wrong"  # a spurious second is a wrong name
 
 
+def test_an_ambiguity_is_honest_only_when_every_named_effect_keeps_a_truth_open():
+    """A pair named with rivals for its first only: honest when the second is a truth too, a
+    confident wrong name when the second (with no rival) is not."""
+    proof = _proof()
+    doc = {"verdict": "missing_physics", "effect": "weight_coulomb",
+           "effects": [{"id": "weight_coulomb"}, {"id": "coil_inductance"}],
+           "ambiguous_with": [{"id": "weight_viscous", "instead_of": "weight_coulomb"}]}
+    found, named = proof.outcome(doc)
+    groups = proof.groups(doc)
+    assert found == "ambiguous" and groups == [["weight_coulomb", "weight_viscous"], ["coil_inductance"]]
+    assert proof.score("weight_viscous+coil_inductance", found, named, groups) == "honest"
+    assert proof.score("weight_viscous+deadband", found, named, groups) == "confident_wrong"
+    assert proof.score("weight_viscous+deadband", found, named) == "honest"  # the looser rule without groups
+    assert proof.groups({**doc, "ambiguous_with": [{"id": "flux"}]})[0] == ["weight_coulomb", "flux"]
+
+
 def test_two_effect_and_out_of_grammar_cases_are_scored_by_what_they_hide():
     proof = _proof()
     assert proof.score("coil_inductance+deadband", "deadband+coil_inductance", []) == "right"
