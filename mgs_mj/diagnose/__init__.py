@@ -37,7 +37,7 @@ from mgs_mj.diagnose.grammar import by_id, candidates
 from mgs_mj.diagnose.inputs import load_recordings
 from mgs_mj.diagnose.limits import limit_search
 from mgs_mj.diagnose.nextexp import next_experiment
-from mgs_mj.diagnose.second import Second, best_pair
+from mgs_mj.diagnose.second import Second, best_pair, joint_errors
 from mgs_mj.diagnose.stationarity import Stationarity, time_split
 from mgs_mj.diagnose.verdict import Diagnosis, fit_metrics, fit_residuals, fmt_params, make_diagnosis, param_doc
 from mgs_mj.io.recording import Recording
@@ -164,6 +164,8 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
             say("fitting the named effects' rival forms at their places")
             forms = explanation_rivals(ev, sel.winner, second, cands, n, known=sel.ranked, say=say)
             sel, second, forms = adopt_better(ev, sel, second, forms, n)
+        if second.fit is not None:  # the story told: its error bars are the pair's joint ones
+            second = joint_errors(sel.winner, second)
         last = sel.winner.best if second.fit is None else second.final.best
         after = fit_metrics(last, ev)
         after["located"] = locate(fit_residuals(last, ev), specs)

@@ -13,8 +13,9 @@ passes the same tests as a first effect, now against the first effect's model: a
 drop beyond DETECT_MIN_DCHI2 + k ln n, net of its own plausibility prior penalty (two
 effects are the less likely story: a second that needs an implausible change of a
 measured quantity must buy it with fit), and a held-out gain of HOLDOUT_MIN_GAIN. Its
-standard errors are conditional on the first effect's values. Once a second is added,
-the first is refitted on top of it (one coordinate-descent pass). :func:`best_pair`
+standard errors are widened to the pair's joint ones (:func:`joint_errors`, applied by the
+search to the pair it tells, after the rival forms). Once a second
+is added, the first is refitted on top of it (one coordinate-descent pass). :func:`best_pair`
 also starts from each confirmed runner-up at another place, and keeps the best pair.
 """
 
@@ -23,6 +24,8 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
+
+import numpy as np
 
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, u_base
 from mgs_mj.diagnose.fit import (
@@ -227,3 +230,42 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
         first, second, swap_why = _swap(ev, sel, first, second, n, say)
         why = swap_why or why
     return first, second, why
+
+
+def inflation(j1: np.ndarray, j2: np.ndarray) -> np.ndarray:
+    """Per parameter of two effects with Jacobians ``j1`` (n x k1) and ``j2`` (n x k2) at one
+    optimum: sqrt(marginal variance in the joint Gauss-Newton problem [j1 j2] / variance with
+    the other effect held), >= 1 (inf when the pair cannot be told apart; 1 where the inputs are
+    not finite). Each fit's curvature is its own block of J^T J, so each error bar was
+    conditional on the other effect's values."""
+    k1, k2 = j1.shape[1], j2.shape[1]
+    J = np.column_stack([j1, j2])
+    if not np.all(np.isfinite(J)) or J.shape[0] < k1 + k2:
+        return np.ones(k1 + k2)
+    blocks = [b.T @ b for b in (j1, j2)]
+    if any(np.linalg.matrix_rank(b) < b.shape[0] for b in blocks):
+        return np.ones(k1 + k2)
+    A = J.T @ J
+    if np.linalg.matrix_rank(A) < k1 + k2:
+        return np.full(k1 + k2, np.inf)
+    held = np.concatenate([np.diag(np.linalg.inv(b)) for b in blocks])
+    return np.sqrt(np.maximum(np.diag(np.linalg.inv(A)) / held, 1.0))
+
+
+def joint_errors(first: Fit, second: Second) -> Second:
+    """``second`` with the pair's joint standard errors (:func:`inflation` applied to each
+    fit's own estimate): the second's, and the first's when it was refitted on top of the second
+    (``first_refit``, whose values the explanation reports); a first that was not refitted keeps
+    its values and error bars from its fit alone."""
+    one = second.first_refit or first
+    r = inflation(one.jacobian, second.fit.jacobian)
+    if np.all(r == 1.0):
+        return second
+    refit = _widened(second.first_refit, r[:one.k]) if second.first_refit is not None else None
+    return dataclasses.replace(second, fit=_widened(second.fit, r[one.k:]), first_refit=refit)
+
+
+def _widened(fit: Fit, factors: np.ndarray) -> Fit:
+    """A copy of ``fit`` with each parameter's standard error multiplied by its factor."""
+    return dataclasses.replace(fit, stderr={p.name: fit.stderr.get(p.name, math.nan) * float(x)
+                                            for p, x in zip(fit.effect.params, factors, strict=True)})

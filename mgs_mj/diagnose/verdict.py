@@ -55,7 +55,7 @@ class Diagnosis:
         detection_limits: per candidate effect and direction, the smallest change these
             recordings would have revealed (:func:`.limits.limit_search`).
         second: the search for a second effect on top of the first (:mod:`.second`):
-            {effect, parameters (stderr conditional on the first), held_out_gain, reason, tried},
+            {effect, parameters (the pair's joint stderr, :func:`.second.joint_errors`), held_out_gain, reason, tried},
             effect None when none was added; None when none was looked for.
         next_experiment: when rivals are ambiguous, the bench conditions that would best tell
             them apart, with the simulated separation (:mod:`.nextexp`).

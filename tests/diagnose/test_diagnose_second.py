@@ -1,8 +1,11 @@
 """Forward selection of a second effect: it must buy any implausible change with fit."""
 
+import dataclasses
+import math
 import types
 
 import numpy as np
+import pytest
 
 from mgs_mj.diagnose import second as second_mod
 from mgs_mj.diagnose.fit import Fit, Screen
@@ -132,3 +135,22 @@ def test_every_confirmed_runner_up_at_another_place_starts_a_pair_search(monkeyp
     first, second, why = second_mod.best_pair(SERIAL, sel, screens, N, lambda msg: None)
     assert sorted(started) == ["ratchet_coulomb", "weight_coulomb", "weight_eccentricity"]
     assert first is coulomb and second.fit is deadband
+
+
+def test_the_pairs_error_bars_are_joint_not_each_conditional_on_the_other(confirmed_fit):
+    """Two effects whose signatures overlap (residual columns at 60 degrees): each fit's own
+    curvature gives 1 / |j|^2, the joint problem 1 / (|j|^2 sin^2 60): the error bars widen by
+    1 / sin 60. Orthogonal signatures leave them as they are."""
+    a = np.array([[1.0], [0.0], [0.0]])
+    b = np.array([[0.5], [math.sqrt(3) / 2], [0.0]])
+    assert second_mod.inflation(a, b) == pytest.approx([2 / math.sqrt(3)] * 2, rel=1e-12)
+    assert second_mod.inflation(a, np.array([[0.0], [1.0], [0.0]])) == pytest.approx([1.0, 1.0])
+    assert np.all(np.isinf(second_mod.inflation(a, 2 * a)))  # the same signature: not told apart
+    first = confirmed_fit("detent_imbalance", 60.0)
+    refit = dataclasses.replace(confirmed_fit("detent_imbalance", 20.0), jacobian=a, stderr={"detent_asym": 0.002})
+    wet = dataclasses.replace(confirmed_fit("weight_viscous", 18.0, b_m_Nms=8e-6), jacobian=b,
+                              stderr={"b_m_Nms": 1e-7})
+    pair = second_mod.joint_errors(first, second_mod.Second(wet, "it validates", [], refit))
+    assert pair.first_refit.stderr["detent_asym"] == pytest.approx(0.002 * 2 / math.sqrt(3))
+    assert pair.fit.stderr["b_m_Nms"] == pytest.approx(1e-7 * 2 / math.sqrt(3))
+    assert refit.stderr["detent_asym"] == 0.002 and pair.fit.chi2 == 18.0  # copies; the values kept
