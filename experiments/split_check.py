@@ -2,7 +2,8 @@
 
 Makes the recordings of one case of ``experiments/discrepancy_proof.py`` and prints the
 time-split statistic D (:mod:`mgs_mj.diagnose.stationarity`; per recording in braces) of the
-model they were made with; with ``--diagnose`` also the diagnosis's verdict, its named effects
+model they were made with (out of the grammar: the static model the distortion, e.g. a
+drifting gain, was applied to); with ``--diagnose`` also the diagnosis's verdict, its named effects
 and the D of its explanation (its JSON's ``stationarity``). A true static model's halves agree
 (D within the floor); an explanation right in place and form but off in its values, or a
 static parameter standing in for a drift, can disagree (docs/diagnosis.md, "It must hold over
