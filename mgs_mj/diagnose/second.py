@@ -16,7 +16,9 @@ measured quantity must buy it with fit), and a held-out gain of HOLDOUT_MIN_GAIN
 standard errors are widened to the pair's joint ones (:func:`joint_errors`, applied by the
 search to the pair it tells, after the rival forms). Once a second
 is added, the first is refitted on top of it (one coordinate-descent pass). :func:`best_pair`
-also starts from each confirmed runner-up at another place, and keeps the best pair.
+also starts from each confirmed runner-up at another place, and keeps the best pair; when that
+pair still misfits beyond the noise floor, the search runs once more from its second
+(:func:`from_second`).
 """
 
 from __future__ import annotations
@@ -33,10 +35,13 @@ from mgs_mj.diagnose.fit import (
     HOLDOUT_MIN_GAIN,
     Fit,
     Screen,
+    cross_validate,
     fit_effect,
     fitted,
     penalised,
     screen,
+    select,
+    within_floor,
 )
 from mgs_mj.diagnose.priors import prior_penalty
 
@@ -132,12 +137,15 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     if not pool:
         return Second(None, why_not, [])
     view = ev.rebased(first.best)
-    leaders = screen([e.for_baseline(view.base) for e in pool], view)[:SECOND_FIT]
+    ranked = screen([e.for_baseline(view.base) for e in pool], view)
+    say(f"screened on top of {first.effect.id}: " + ", ".join(f"{s.effect.id} {s.chi2_soft:.1f}" for s in ranked[:6]))
+    leaders = ranked[:SECOND_FIT]
     fits = view.concurrently(lambda s: fitted(s, view), leaders)
+    for f in fits:
+        say(f"second effect {f.effect.id} on {first.effect.id}: chi2 {first.chi2:.1f} -> {f.chi2:.1f}, prior "
+            f"penalty {f.prior:.1f}, held-out gain {f.held_out_gain:.1f}")
     fit = min(fits, key=lambda f: penalised(f, n))
     drop, need = first.chi2 - fit.chi2 - fit.prior, DETECT_MIN_DCHI2 + fit.k * math.log(max(n, 2))
-    say(f"second effect {fit.effect.id}: chi2 {first.chi2:.1f} -> {fit.chi2:.1f}, prior penalty {fit.prior:.1f}, "
-        f"held-out gain {fit.held_out_gain:.1f}")
     tried = [e.id for e in pool]
     if drop < need:
         cost = f" once its prior penalty {fit.prior:.1f} is paid" if fit.prior > 0 else ""
@@ -205,9 +213,10 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
     """The first effect and the second on top of it: the winner's, or, when a runner-up that
     was detected and confirmed at another place makes a better pair (a lower penalised score,
     :func:`_total`), the runner-up's (every such runner-up is tried); then the swap step
-    (:func:`_swap`). Forward selection from the winner alone can start from a stand-in: with
-    viscous loss on the weight and a softer spring hidden, weight dry friction fits best
-    alone, and nothing at another place completes it. A stand-in at the place of one hidden
+    (:func:`_swap`) and, when the pair still misfits beyond the floor, :func:`from_second`.
+    Forward selection from the winner alone can start from a stand-in: with viscous loss on
+    the weight and a softer spring hidden, weight dry friction fits best alone, and nothing at
+    another place completes it. A stand-in at the place of one hidden
     effect also keeps that effect out of its own pool: with weight dry friction and a wider
     deadband hidden (seed 2027, two-effect case 5), ratchet friction wins alone, and only a
     search from weight dry friction (a confirmed runner-up) can add the deadband.
@@ -229,7 +238,51 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
     if second.fit is not None:
         first, second, swap_why = _swap(ev, sel, first, second, n, say)
         why = swap_why or why
+        first, second, rescue_why = from_second(ev, first, second, screens, n, say)
+        why = rescue_why or why
     return first, second, why
+
+
+def _alone(ev: Evaluator, found: Fit) -> Fit:
+    """``found``'s effect (fitted on top of another) fitted alone against the baseline, from its
+    values in the pair, and cross-validated."""
+    effect = found.effect.for_baseline(ev.base)
+    fit = fit_effect(effect, ev, Screen(effect, np.array(found.best.u), dict(found.best.values), math.nan,
+                                        math.nan, {}))
+    cross_validate(fit, ev)
+    return fit
+
+
+def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Screen], n: int,
+                say: Callable[[str], None]) -> tuple[Fit, Second, str]:
+    """When the best pair still misfits beyond the noise floor, the search once more with its
+    second in the first's role: the second fitted alone (from its values in the pair), and when
+    it is detected and confirmed against the baseline, every candidate at another place screened
+    again on top of it (:func:`second_effect`); the new pair is kept when its penalised score
+    (:func:`_total`) is lower. The first screening ranks candidates by how much of the *whole*
+    mismatch each explains alone: with a coil inductance of 0.27 H and a speed-squared rotor
+    drag hidden (seed 7979, two-effect case 4) the inductance ranked 11th of 17 and was never
+    fitted, while the rotor's loss was found as the second of a stand-in pair (a stiffer spring)
+    that left chi^2 356.7 over 78 features.
+
+    Returns (first, second, why the pair was replaced or "")."""
+    if second.fit is None or within_floor(*second.misfit(first), n):
+        return first, second, ""
+    alone = _alone(ev, second.fit)
+    if select([alone], ev.base_eval.total()[0], n).winner is None:
+        say(f"from the second: {alone.effect.id} alone is not confirmed (chi2 {alone.chi2:.1f}, held-out gain "
+            f"{alone.held_out_gain:.1f})")
+        return first, second, ""
+    again = second_effect(ev, alone, screens, [alone.effect.id], n, say)
+    new, old = _total(alone, again, n), _total(first, second, n)
+    say(f"from the second: {alone.effect.id} alone, chi2 {alone.chi2:.1f}; with "
+        f"{again.fit.effect.id if again.fit else 'nothing'} on top, penalised {new:.1f} vs {old:.1f}")
+    if again.fit is None or new >= old:
+        return first, second, ""
+    return alone, again, (f"the pair {first.effect.id} + {second.fit.effect.id} left chi2 "
+                          f"{second.misfit(first)[0]:.1f}, beyond the noise floor; from {alone.effect.id} (its "
+                          f"second) alone, {again.fit.effect.id} on top explains the data better: penalised chi2 "
+                          f"{new:.1f} vs {old:.1f}")
 
 
 def inflation(j1: np.ndarray, j2: np.ndarray) -> np.ndarray:

@@ -137,6 +137,35 @@ def test_every_confirmed_runner_up_at_another_place_starts_a_pair_search(monkeyp
     assert first is coulomb and second.fit is deadband
 
 
+def test_a_pair_beyond_the_floor_is_searched_again_from_its_second(monkeypatch, confirmed_fit):
+    """Seed 7979's two-effect case 4: a stiffer spring plus rotor dry friction leaves chi2 356.7
+    over 78 features (beyond the floor 115.5); the rotor's loss alone, with the coil inductance
+    on top, fits to 80: that pair is the story. Within the floor, or with the second alone not
+    confirmed, or with a worse new pair, the pair is kept."""
+    base = Params.nominal()
+    spring = confirmed_fit("spring_stiffness", 985.7, k_Nm_per_rad=1.2 * base.k_Nm_per_rad)
+    rotor = confirmed_fit("rotor_coulomb", 356.7, T_cgt_Nm=2.8e-6)
+    pair = second_mod.Second(rotor, "ok", ["rotor_coulomb"])
+    alone = confirmed_fit("rotor_coulomb", 900.0, T_cgt_Nm=3e-6)
+    inductance = confirmed_fit("coil_inductance", 80.0, L_coil_H=0.27)
+    ev = types.SimpleNamespace(base=base, base_eval=types.SimpleNamespace(total=lambda: (1399.0, 0)))
+    calls = []
+    monkeypatch.setattr(second_mod, "_alone", lambda ev, found: calls.append(found) or alone)
+    monkeypatch.setattr(second_mod, "second_effect",
+                        lambda ev, first, screens, excluded, n, say: second_mod.Second(inductance, "it validates", []))
+    first, second, why = second_mod.from_second(ev, spring, pair, [], N, lambda msg: None)
+    assert calls == [rotor] and first is alone and second.fit is inductance
+    assert "from rotor_coulomb (its second) alone, coil_inductance on top explains the data better" in why
+    within = second_mod.Second(confirmed_fit("rotor_coulomb", 60.0), "ok", [])
+    assert second_mod.from_second(ev, spring, within, [], N, lambda msg: None)[1] is within and len(calls) == 1
+    monkeypatch.setattr(second_mod, "second_effect",
+                        lambda ev, first, *a: second_mod.Second(confirmed_fit("coil_inductance", 400.0), "", []))
+    assert second_mod.from_second(ev, spring, pair, [], N, lambda msg: None)[1] is pair
+    unconfirmed = dataclasses.replace(alone, held_out_gain=2.0)
+    monkeypatch.setattr(second_mod, "_alone", lambda ev, found: unconfirmed)
+    assert second_mod.from_second(ev, spring, pair, [], N, lambda msg: None)[0] is spring
+
+
 def test_the_pairs_error_bars_are_joint_not_each_conditional_on_the_other(confirmed_fit):
     """Two effects whose signatures overlap (residual columns at 60 degrees): each fit's own
     curvature gives 1 / |j|^2, the joint problem 1 / (|j|^2 sin^2 60): the error bars widen by
