@@ -39,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -100,6 +100,7 @@ class Screen:
         chi2: chi^2 at the true floors there.
         signature: mean |residual change| per feature kind that a probe of typical size of
             the first parameter makes ({kind: mean |dz|}): the effect's measured signature.
+        rank: the ranking score when :func:`screen` was given one (None: ``chi2_soft`` ranks).
     """
 
     effect: Effect
@@ -108,10 +109,18 @@ class Screen:
     chi2_soft: float
     chi2: float
     signature: dict[str, float]
+    rank: float | None = None
 
 
-def screen(effects: Sequence[Effect], ev: Evaluator) -> list[Screen]:
-    """Evaluate every effect on its coarse grid (and a typical-size probe); best first."""
+def screen(effects: Sequence[Effect], ev: Evaluator,
+           score: Callable[[Evaluation], float] | None = None) -> list[Screen]:
+    """Evaluate every effect on its coarse grid (and a typical-size probe); best first: by the
+    chi^2 with floors widened SOFT_SCREEN-fold, or by ``score`` of an evaluation when given (each
+    effect's best point too)."""
+    def soft(x: Evaluation) -> float:
+        return x.total(soft=SOFT_SCREEN)[0]
+
+    rank = score or soft
     base = ev.base
     requests, owners = [], []
     for e in effects:
@@ -127,14 +136,14 @@ def screen(effects: Sequence[Effect], ev: Evaluator) -> list[Screen]:
     for e in effects:
         mine = [(x, is_probe) for x, (eid, is_probe) in zip(evals, owners, strict=True) if eid == e.id]
         pts = [b0.at(e.baseline_values(base), u_base(e, base))] + [x for x, _ in mine]
-        best = min(pts, key=lambda x: x.total(soft=SOFT_SCREEN)[0])
+        best = min(pts, key=rank)
         probe = next(x for x, p in mine if p)
         kinds: dict[str, list[float]] = {}
         for name, d in zip(names, probe.vector(ev.rows, gi) - r0, strict=True):
             kinds.setdefault(name.split("/")[0], []).append(abs(d))
-        out.append(Screen(e, np.array(best.u), dict(best.values), best.total(soft=SOFT_SCREEN)[0], best.total()[0],
-                          {k: float(np.mean(v)) for k, v in kinds.items()}))
-    return sorted(out, key=lambda s: s.chi2_soft)
+        out.append(Screen(e, np.array(best.u), dict(best.values), soft(best), best.total()[0],
+                          {k: float(np.mean(v)) for k, v in kinds.items()}, None if score is None else score(best)))
+    return sorted(out, key=lambda s: s.chi2_soft if s.rank is None else s.rank)
 
 
 # ------------------------------------------------------------------------ fitting

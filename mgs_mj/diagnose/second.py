@@ -7,7 +7,8 @@ a second whenever one could pass the detection test added a spurious detent imba
 the paper's story, on top of a first fit that had settled far along its valley). Every
 candidate that acts at another place than the first effect (and is not its rival) is
 screened again against the first effect's model (:meth:`.evaluate.Evaluator.rebased`: the
-same cache), the best SECOND_FIT are fitted
+same cache), ranked by chi^2 with the first's linear response projected out (:func:`projected`),
+and the best SECOND_FIT are fitted
 with the first held at its optimum, the better kept, and it is added only when it
 passes the same tests as a first effect, now against the first effect's model: a chi^2
 drop beyond DETECT_MIN_DCHI2 + k ln n, net of its own plausibility prior penalty (two
@@ -29,6 +30,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from mgs_mj.diagnose.compare import GAIN_GRID
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, u_base
 from mgs_mj.diagnose.fit import (
     DETECT_MIN_DCHI2,
@@ -48,9 +50,11 @@ from mgs_mj.diagnose.priors import prior_penalty
 SECOND_LOOK = 0.5
 """A second effect is looked for when the first leaves chi^2 + prior penalty above this
 fraction of its n features (:func:`look_for_second`)."""
-SECOND_FIT = 2
-"""Of those, the best by the new screening refined (the lower penalised chi^2 is kept): the
-screening grid alone can rank a stand-in first on top of the first effect's model."""
+SECOND_FIT = 3
+"""Of those, the best by the new screening (:func:`projected`) refined (the lower penalised
+chi^2 is kept): the screening grid alone can rank a stand-in first on top of the first
+effect's model (two were refined before; on seed 7979's two-effect case 3 the hidden viscous
+loss on the weight ranked third)."""
 
 
 @dataclasses.dataclass
@@ -130,6 +134,26 @@ def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str],
     return pool, "" if pool else "no candidate at another place to try"
 
 
+def projected(first: Fit, rows: Sequence[int]) -> Callable[[Evaluation], float] | None:
+    """The re-screen's ranking score on top of ``first``: an evaluation's chi^2 (the recordings
+    ``rows``, at the true floors, minimised over the gain grid) with the first effect's linear
+    response (its Jacobian at its optimum) projected out, i.e. with the first free to move as
+    its refit on top of the second will (:func:`refit_first`). None when that Jacobian is
+    degenerate (the widened-floor chi^2 ranks then). Held at its optimum alone, a first absorbs
+    part of the second's signature; and with floors widened ten-fold, a first that fits leaves
+    little to rank (on seed 7979's two-effect case 3 the six leaders' scores were 0.5-1.0)."""
+    J = first.jacobian
+    if J.ndim != 2 or not np.all(np.isfinite(J)) or np.linalg.matrix_rank(J) < J.shape[1]:
+        return None
+    q, _ = np.linalg.qr(J)
+
+    def score(x: Evaluation) -> float:
+        rs = [x.vector(rows, gi) for gi in range(len(GAIN_GRID))]
+        return float(min(np.sum((r - q @ (q.T @ r)) ** 2) for r in rs))
+
+    return score
+
+
 def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int,
                   say: Callable[[str], None]) -> Second:
     """Look for a second effect on top of ``first`` (see the module doc)."""
@@ -137,10 +161,10 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     if not pool:
         return Second(None, why_not, [])
     view = ev.rebased(first.best)
-    ranked = screen([e.for_baseline(view.base) for e in pool], view)
-    say(f"screened on top of {first.effect.id}: " + ", ".join(f"{s.effect.id} {s.chi2_soft:.1f}" for s in ranked[:6]))
-    leaders = ranked[:SECOND_FIT]
-    fits = view.concurrently(lambda s: fitted(s, view), leaders)
+    ranked = screen([e.for_baseline(view.base) for e in pool], view, projected(first, view.rows))
+    say(f"screened on top of {first.effect.id}: " + ", ".join(
+        f"{s.effect.id} {s.chi2_soft if s.rank is None else s.rank:.1f}" for s in ranked[:6]))
+    fits = view.concurrently(lambda s: fitted(s, view), ranked[:SECOND_FIT])
     for f in fits:
         say(f"second effect {f.effect.id} on {first.effect.id}: chi2 {first.chi2:.1f} -> {f.chi2:.1f}, prior "
             f"penalty {f.prior:.1f}, held-out gain {f.held_out_gain:.1f}")

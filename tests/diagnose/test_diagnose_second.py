@@ -18,10 +18,10 @@ SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in it
 
 
 def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
-    view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently)
+    view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently, rows=[0])
     ev = types.SimpleNamespace(rebased=lambda best: view)
     screens = [Screen(candidate.effect, np.zeros(1), {}, 0.0, 0.0, {})]
-    monkeypatch.setattr(second_mod, "screen", lambda effects, v: screens)
+    monkeypatch.setattr(second_mod, "screen", lambda effects, v, score=None: screens)
     monkeypatch.setattr(second_mod, "fitted", lambda start, v: candidate)
     monkeypatch.setattr(second_mod, "fit_effect", lambda effect, v, start: candidate)
     first = confirmed_fit("rotor_coulomb", 190.7, T_cgt_Nm=9e-7)
@@ -183,3 +183,18 @@ def test_the_pairs_error_bars_are_joint_not_each_conditional_on_the_other(confir
     assert pair.first_refit.stderr["detent_asym"] == pytest.approx(0.002 * 2 / math.sqrt(3))
     assert pair.fit.stderr["b_m_Nms"] == pytest.approx(1e-7 * 2 / math.sqrt(3))
     assert refit.stderr["detent_asym"] == 0.002 and pair.fit.chi2 == 18.0  # copies; the values kept
+
+
+def test_the_rescreen_ranks_with_the_first_effects_linear_response_projected_out(confirmed_fit):
+    """A residual r = 3 J + e (e orthogonal to the first's Jacobian J) scores |e|^2: what is left
+    once the first moves; the best gain is taken; a degenerate Jacobian gives no score."""
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(40, 1))
+    e = rng.normal(size=40)
+    e -= J[:, 0] * (J[:, 0] @ e) / (J[:, 0] @ J[:, 0])
+    first = dataclasses.replace(confirmed_fit("detent_imbalance", 150.0, detent_asym=0.45), jacobian=J)
+    score = second_mod.projected(first, [0])
+    at = types.SimpleNamespace(vector=lambda rows, gi: 3.0 * J[:, 0] + e * (1.0 + abs(gi - 20)))
+    assert score(at) == pytest.approx(float(e @ e))
+    assert np.sum((3.0 * J[:, 0] + e) ** 2) > 5 * score(at)  # held at its optimum, the first's part counts
+    assert second_mod.projected(confirmed_fit("detent_imbalance", 150.0), [0]) is None
