@@ -284,10 +284,12 @@ def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Scr
     it is detected and confirmed against the baseline, every candidate at another place screened
     again on top of it (:func:`second_effect`); the new pair is kept when its penalised score
     (:func:`_total`) is lower. The first screening ranks candidates by how much of the *whole*
-    mismatch each explains alone: with a coil inductance of 0.27 H and a speed-squared rotor
-    drag hidden (seed 7979, two-effect case 4) the inductance ranked 11th of 17 and was never
-    fitted, while the rotor's loss was found as the second of a stand-in pair (a stiffer spring)
-    that left chi^2 356.7 over 78 features.
+    mismatch each explains alone: with a 0.29 H coil inductance and a speed-squared rotor drag
+    hidden (seed 5757, two-effect case 0) the inductance was never among the firsts fitted and
+    was found only as the second of a detent imbalance, a pair leaving chi^2 553.9 over 79
+    features; from the inductance alone the rotor drag on top fits to 64.7. (On seed 7979's
+    case 4, the same two effects, the inductance ranked 11th of 17, and the pair's second,
+    rotor dry friction, is not confirmed alone: no help there.)
 
     Returns (first, second, why the pair was replaced or "")."""
     if second.fit is None or within_floor(*second.misfit(first), n):
