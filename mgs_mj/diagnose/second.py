@@ -287,9 +287,10 @@ def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Scr
     mismatch each explains alone: with a 0.29 H coil inductance and a speed-squared rotor drag
     hidden (seed 5757, two-effect case 0) the inductance was never among the firsts fitted and
     was found only as the second of a detent imbalance, a pair leaving chi^2 553.9 over 79
-    features; from the inductance alone the rotor drag on top fits to 64.7. (On seed 7979's
-    case 4, the same two effects, the inductance ranked 11th of 17, and the pair's second,
-    rotor dry friction, is not confirmed alone: no help there.)
+    features; from the inductance alone the rotor drag on top fits to 64.7 (at b76a58b; with
+    the projected re-screen, ratchet friction takes the inductance's place beside the imbalance
+    and that case is unexplained again, docs/diagnosis.md). On seed 7979's case 4, the same two
+    effects, the pair's second, rotor dry friction, is not confirmed alone: no help there.
 
     Returns (first, second, why the pair was replaced or "")."""
     if second.fit is None or within_floor(*second.misfit(first), n):
