@@ -295,6 +295,28 @@ def _cpu_s() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+def named_candidates(spec: dict) -> list[str] | None:
+    """The candidate ids a case's diagnosis may name: a leave-one-out case's hidden family
+    removed from the named list (its grammar cell stays); None (every one) otherwise."""
+    if spec.get("mode") == "leave-one-out" and spec["kind"] != "none":
+        return [e.id for e in candidates(without=[spec["kind"]])]
+    return None
+
+
+def case_arguments(ap: argparse.ArgumentParser) -> None:
+    """The arguments that pick one case (``--seed``, ``--index``, ``--mode``, ``--short``), for
+    the scripts that study a single proof case (:func:`case_from`)."""
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--index", type=int, default=0)
+    ap.add_argument("--mode", choices=MODES, default="single", help="the proof's mode of the case (single)")
+    ap.add_argument("--short", action="store_true")
+
+
+def case_from(args: argparse.Namespace) -> dict:
+    """The case picked by :func:`case_arguments` (:func:`case_spec`)."""
+    return case_spec(args.seed, args.index, args.short, args.mode)
+
+
 def run_case(spec: dict, workers: int = 1) -> dict:
     """Simulate the case's recordings, diagnose them blind, score the answer."""
     from mgs_mj.diagnose import diagnose
@@ -303,11 +325,8 @@ def run_case(spec: dict, workers: int = 1) -> dict:
     with tempfile.TemporaryDirectory(prefix="mgs-proof-") as tmp:
         dirs, used = make_recordings(spec, Path(tmp))
         t_gen = time.perf_counter() - t0
-        named = None
-        if spec.get("mode") == "leave-one-out" and spec["kind"] != "none":  # hide the family from the named list
-            named = [e.id for e in candidates(without=[spec["kind"]])]
         cpu0 = _cpu_s()
-        d = diagnose(dirs, spec["baseline"], effects=named, workers=workers)
+        d = diagnose(dirs, spec["baseline"], effects=named_candidates(spec), workers=workers)
         cpu = _cpu_s() - cpu0
     doc = d.to_json()
     found, named = outcome(doc)

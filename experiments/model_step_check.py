@@ -36,13 +36,10 @@ default step, the legacy rigid step with the default sub-step, the legacy step."
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--index", type=int, default=0)
-    ap.add_argument("--mode", choices=proof.MODES, default="single", help="the proof's mode of the case (single)")
-    ap.add_argument("--short", action="store_true")
+    proof.case_arguments(ap)
     ap.add_argument("--rel", type=float, default=0.067, help="relative change of each hidden parameter (0.067)")
     args = ap.parse_args()
-    spec = proof.case_spec(args.seed, args.index, args.short, args.mode)
+    spec = proof.case_from(args)
     truth = proof.truth_params(spec)
     hidden = {k: v for k, v in spec["truth"].items() if hasattr(truth, k)}
     models = {"truth": truth}

@@ -32,28 +32,21 @@ from mgs_mj.diagnose.stationarity import time_split  # noqa: E402
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--index", type=int, default=0)
-    ap.add_argument("--mode", choices=proof.MODES, default="single", help="the proof's mode of the case (single)")
-    ap.add_argument("--short", action="store_true")
+    proof.case_arguments(ap)
     ap.add_argument("--diagnose", action="store_true",
                     help="also diagnose the case (2 workers) and test its explanation")
     args = ap.parse_args()
-    spec = proof.case_spec(args.seed, args.index, args.short, args.mode)
+    spec = proof.case_from(args)
     with tempfile.TemporaryDirectory() as tmp:
         dirs, _ = proof.make_recordings(spec, Path(tmp))
         accepted, _ = load_recordings(dirs)
         measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
-        recorded = [(m.spec, rec.v_load_V, float(rec.t_s[0])) for m, (_, rec) in zip(measured, accepted, strict=True)]
-        st = time_split(recorded, Model(proof.truth_params(spec)), MODEL_STEPS)
+        st = time_split(measured, [rec for _, rec in accepted], Model(proof.truth_params(spec)), MODEL_STEPS)
         print(f"{args.mode} case {args.index} of seed {args.seed}: {spec['kind']} {spec['truth']}")
         print(f"truth: D {st.statistic:.1f} over {st.n} features, floor {st.floor:.1f} "
               + str({k: round(d, 1) for k, (d, _) in st.per_record.items()}), flush=True)
         if args.diagnose:
-            named = None
-            if spec.get("mode") == "leave-one-out" and spec["kind"] != "none":
-                named = [e.id for e in proof.candidates(without=[spec["kind"]])]
-            doc = diagnose(dirs, spec["baseline"], effects=named, workers=2).to_json()
+            doc = diagnose(dirs, spec["baseline"], effects=proof.named_candidates(spec), workers=2).to_json()
             s = doc["stationarity"]
             print(f"diagnosis: {doc['verdict']} {[e['id'] for e in doc['effects']]} (closest "
                   f"{[c['id'] for c in doc.get('closest', [])]}); its explanation: D {s['statistic']:.1f} over "

@@ -90,15 +90,9 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     with Evaluator(measured, base, workers=workers, steps=steps) as ev:
         found = search(ev, cands, base, say)
     say("time-split test (first halves against second halves)")
-    found.stationarity = _time_split(found.explained or found.base_eval, measured, [r for _, r in accepted], steps)
+    found.stationarity = time_split(measured, [r for _, r in accepted], (found.explained or found.base_eval).model,
+                                    steps)
     return make_diagnosis(found, desc, base, measured, [r for _, r in accepted], rejected, time.perf_counter() - t0)
-
-
-def _time_split(explained: Evaluation, measured: Sequence, recordings: Sequence[Recording],
-                steps: tuple[float | None, float]) -> Stationarity:
-    """The time-split test (:mod:`.stationarity`) of the evaluated model ``explained``."""
-    recorded = [(m.spec, rec.v_load_V, float(rec.t_s[0])) for m, rec in zip(measured, recordings, strict=True)]
-    return time_split(recorded, explained.model, steps)
 
 
 @dataclasses.dataclass

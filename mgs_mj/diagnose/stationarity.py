@@ -32,10 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import RecordSpec, cap, model_floor, simulate_record, with_noise
+from mgs_mj.diagnose.compare import Measured, RecordSpec, cap, model_floor, simulate_record, with_noise
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.features import Feature, voltage_features
 from mgs_mj.diagnose.fit import noise_floor
+from mgs_mj.io.recording import Recording
 
 SPLIT_FAMILIES = ("energy", "amplitude", "frequency", "scatter")
 """Feature families the halves are compared on (:mod:`.features`)."""
@@ -104,13 +105,14 @@ class Stationarity:
                 "per_record": {k: {"statistic": d, "n_features": m} for k, (d, m) in self.per_record.items()}}
 
 
-def time_split(recorded: Sequence[tuple[RecordSpec, np.ndarray, float]], model: Model,
+def time_split(measured: Sequence[Measured], recordings: Sequence[Recording], model: Model,
                steps: tuple[float | None, float]) -> Stationarity:
-    """The time-split test of ``model`` on ``recorded`` = [(spec, recorded voltage [V], its
-    first sample's time [s])], simulated with ``steps``
-    (rigid step, rotor sub-step [s]). The simulation's noise is the recording's, as in the fit."""
+    """The time-split test of ``model`` on the ``measured`` recordings (:func:`.compare.measure`
+    of each of ``recordings``, in order), simulated with ``steps`` (rigid step, rotor sub-step
+    [s]). The simulation's noise is the recording's, as in the fit."""
     per = {}
-    for spec, v_rec, t_first in recorded:
+    for m, rec in zip(measured, recordings, strict=True):
+        spec = m.spec
         v_sim = with_noise(spec, simulate_record(spec, model, steps))
-        per[spec.name] = split_statistic(halves(v_rec, spec, t_first), halves(v_sim, spec, 0.0))
+        per[spec.name] = split_statistic(halves(rec.v_load_V, spec, float(rec.t_s[0])), halves(v_sim, spec, 0.0))
     return Stationarity(float(sum(d for d, _ in per.values())), int(sum(m for _, m in per.values())), per)

@@ -40,8 +40,7 @@ def _stationarity(truth: Params, model: Params, distort=None):
     recs = [make_recording(c, truth, noise_v=0.01, gain=1.02, seed=7 + j, distort=distort, integrator="fine")
             for j, c in enumerate(CONDS)]
     ms = [measure(r, f"run-{j}", j) for j, r in enumerate(recs)]
-    return time_split([(m.spec, r.v_load_V, float(r.t_s[0])) for m, r in zip(ms, recs, strict=True)],
-                      Model(model), MODEL_STEPS)
+    return time_split(ms, recs, Model(model), MODEL_STEPS)
 
 
 def test_a_static_resistance_change_passes_and_a_gain_drift_it_mimics_fails():
