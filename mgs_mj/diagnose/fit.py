@@ -233,19 +233,27 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     minimum rather than the luckiest rough one). A two-parameter fit then walks its
     valley (:func:`.local.walk_valley`: profiles in turn, each moving to its best point when that
     fits better by more than 1; the error bars then come from the points around it)."""
-    base = ev.base
     best, seen, n_eval = _refine(effect, ev, start)
-    spacing = grid_spacing(effect, base)
     probes = fd_probes(ev, effect, best)
     if len(effect.params) == 2:
-        best, pts, probes, n_walk = walk_valley(ev, effect, best, spacing, probes)
+        best, pts, probes, n_walk = walk_valley(ev, effect, best, grid_spacing(effect, ev.base), probes)
         seen, n_eval = seen + pts, n_eval + n_walk
+    return fit_at(effect, ev, best, seen, probes, n_eval)
+
+
+def fit_at(effect: Effect, ev: Evaluator, best: Evaluation, seen: Sequence[Evaluation],
+           probes: Sequence[Evaluation], n_eval: int) -> Fit:
+    """The fit whose estimate is ``best``: its Jacobian from the forward differences ``probes``
+    (:func:`.local.fd_probes`), its standard errors from them and the points ``seen`` around it
+    (``n_eval`` models evaluated before the probes), its prior penalty."""
+    base = ev.base
     chi2, gi = best.total()
     r0 = best.vector(ev.rows, gi)
     J = np.column_stack([(p.vector(ev.rows, gi) - r0) / (p.u[j] - best.u[j]) for j, p in enumerate(probes)])
     fit = Fit(effect, best, chi2, float(GAIN_GRID[gi]), {}, J, n_eval + len(probes),
               prior=prior_penalty(best.model.params, base), implausible=implausibility(best.model.params, base))
-    fit.stderr = _stderr(fit, base, sum(len(k) for k in ev.keys), seen + probes, DESIGN_SIZE * spacing)
+    fit.stderr = _stderr(fit, base, sum(len(k) for k in ev.keys), [*seen, *probes],
+                         DESIGN_SIZE * grid_spacing(effect, base))
     return fit
 
 

@@ -76,15 +76,27 @@ def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
     narrow valley: the local searches stop where they meet it, on a rough floor far along it
     from the minimum (the paper's story of seed 1: chi^2 67.6 at T_c 4 % and b_m 70 % off, where
     the truth's is 1.0); a profile walks the valley's length."""
-    lo, hi = u_bounds(effect, ev.base)
     u0 = np.array(cur.u)
     _, gi = cur.total()
     r0 = cur.vector(ev.rows, gi)
     moves = [np.linalg.norm(p.vector(ev.rows, gi) - r0) / abs(p.u[j] - u0[j])
              for j, p in enumerate(probes)]
     narrow = int(np.argmax(moves))
+    lo, hi = u_bounds(effect, ev.base)
+    held = np.unique(np.clip(u0[1 - narrow] + np.linspace(-spacing, spacing, PROFILE_POINTS), lo[1 - narrow],
+                             hi[1 - narrow]))
+    seen = profile_lines(ev, effect, u0, narrow, spacing / 2, held)
+    return min([cur, *seen], key=lambda x: x.total()[0]), seen
+
+
+def profile_lines(ev: Evaluator, effect: Effect, u0: np.ndarray, narrow: int, half: float,
+                  held: Sequence[float]) -> list[Evaluation]:
+    """A two-parameter effect's chi^2 minimised over parameter ``narrow`` by a bounded line search
+    over ``u0[narrow]`` +- ``half`` (fit coordinates; to 4 % of ``half``, PROFILE_BUDGET models)
+    at each value in ``held`` of the other parameter, the lines side by side: every point evaluated."""
+    lo, hi = u_bounds(effect, ev.base)
     broad = 1 - narrow
-    a, b = max(lo[narrow], u0[narrow] - spacing / 2), min(hi[narrow], u0[narrow] + spacing / 2)
+    a, b = max(lo[narrow], u0[narrow] - half), min(hi[narrow], u0[narrow] + half)
 
     def line(v: float) -> list[Evaluation]:
         pts: list[Evaluation] = []
@@ -95,13 +107,10 @@ def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
             pts.append(ev.one(*model_request(effect, ev.base, np.clip(u, lo, hi))))
             return pts[-1].total()[0]
 
-        minimize_scalar(f, bounds=(a, b), method="bounded",
-                        options={"xatol": 0.02 * spacing, "maxiter": PROFILE_BUDGET})
+        minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": 0.04 * half, "maxiter": PROFILE_BUDGET})
         return pts
 
-    held = np.unique(np.clip(u0[broad] + np.linspace(-spacing, spacing, PROFILE_POINTS), lo[broad], hi[broad]))
-    seen = [x for pts in ev.concurrently(line, list(held)) for x in pts]
-    return min([cur, *seen], key=lambda x: x.total()[0]), seen
+    return [x for pts in ev.concurrently(line, list(held)) for x in pts]
 
 
 def walk_valley(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,

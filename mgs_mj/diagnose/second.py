@@ -45,6 +45,7 @@ from mgs_mj.diagnose.fit import (
     select,
     within_floor,
 )
+from mgs_mj.diagnose.pair import joint_fit
 from mgs_mj.diagnose.priors import prior_penalty
 
 SECOND_LOOK = 0.5
@@ -67,6 +68,7 @@ class Second:
         tried: ids of the candidates screened again.
         first_refit: the first effect refitted on top of the second (None when that did not help).
         whole_prior: the whole explanation's prior penalty, when the steps' do not add up to it.
+        joint: the pair was fitted jointly (:func:`jointly`): its error bars are already the joint ones.
     """
 
     fit: Fit | None
@@ -74,6 +76,7 @@ class Second:
     tried: list[str]
     first_refit: Fit | None = None
     whole_prior: float | None = None
+    joint: bool = False
 
     @property
     def final(self) -> Fit | None:
@@ -171,6 +174,11 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     fit = min(fits, key=lambda f: penalised(f, n))
     drop, need = first.chi2 - fit.chi2 - fit.prior, DETECT_MIN_DCHI2 + fit.k * math.log(max(n, 2))
     tried = [e.id for e in pool]
+    if drop < need or not fit.held_out_gain >= HOLDOUT_MIN_GAIN:
+        joint = jointly(ev, first, [f for f in fits if first.k == f.k == 1 and first.chi2 - f.chi2 - f.prior > 0],
+                        need, n, tried, say)
+        if joint is not None:
+            return joint
     if drop < need:
         cost = f" once its prior penalty {fit.prior:.1f} is paid" if fit.prior > 0 else ""
         return Second(None, f"the best second candidate, {fit.effect.id}, lowers chi2 by only {drop:.1f}{cost} "
@@ -182,6 +190,29 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     again = f"; with {first.effect.id} refitted on top of it chi2 is {refit.chi2:.1f}" if refit else ""
     return Second(fit, f"on top of {first.effect.id} it lowers chi2 from {first.chi2:.1f} to {fit.chi2:.1f} and "
                        f"validates on held-out recordings (gain {fit.held_out_gain:.1f}){again}", tried, refit)
+
+
+def jointly(ev: Evaluator, first: Fit, fits: Sequence[Fit], need: float, n: int, tried: list[str],
+            say: Callable[[str], None]) -> Second | None:
+    """When the best second falls short of the detection threshold ``need`` or of the held-out
+    gain with the first held at its optimum alone: each of ``fits`` (seconds that lowered chi^2
+    net of their prior penalty so) fitted jointly with the first (:func:`.pair.joint_fit`, side
+    by side); of the pairs whose chi^2 drop from the first alone, net of the second's share of
+    the prior penalty, reaches ``need`` and whose second's held-out gain over the first alone
+    reaches HOLDOUT_MIN_GAIN, the one with the lowest penalised score (:func:`_total`), or None.
+    Held, the two rival forms of a loss on the weight fitted about equally (seed 2468's
+    two-effect case 2: 26.2 and 26.5); jointly the true one leaves 5.3, the other 26.5."""
+    passed = []
+    for f, (one, two, gain) in zip(fits, ev.concurrently(lambda f: joint_fit(ev, first, f), list(fits)), strict=True):
+        drop = first.chi2 - one.chi2 - two.prior
+        say(f"jointly: {first.effect.id} + {f.effect.id} fitted together: chi2 {first.chi2:.1f} -> {one.chi2:.1f} "
+            f"(held: {f.chi2:.1f}), drop {drop:.1f} (threshold {need:.1f}), held-out gain {gain:.1f}")
+        if drop >= need and gain >= HOLDOUT_MIN_GAIN:
+            passed.append(Second(two, f"fitted together with {first.effect.id} (which alone had absorbed part of "
+                                      f"it), it lowers chi2 from {first.chi2:.1f} to {one.chi2:.1f} and validates on "
+                                      f"held-out recordings (gain {gain:.1f}); with {first.effect.id} held it had "
+                                      f"left {f.chi2:.1f}", tried, one, first.prior + two.prior, joint=True))
+    return min(passed, key=lambda p: _total(first, p, n), default=None)
 
 
 def _total(first: Fit, second: Second, n: int) -> float:
@@ -337,6 +368,8 @@ def joint_errors(first: Fit, second: Second) -> Second:
     fit's own estimate): the second's, and the first's when it was refitted on top of the second
     (``first_refit``, whose values the explanation reports); a first that was not refitted keeps
     its values and error bars from its fit alone."""
+    if second.joint:
+        return second
     one = second.first_refit or first
     r = inflation(one.jacobian, second.fit.jacobian)
     if np.all(r == 1.0):

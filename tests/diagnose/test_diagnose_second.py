@@ -19,11 +19,13 @@ SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in it
 
 def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
     view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently, rows=[0])
-    ev = types.SimpleNamespace(rebased=lambda best: view)
+    ev = types.SimpleNamespace(rebased=lambda best: view, concurrently=SERIAL.concurrently)
     screens = [Screen(candidate.effect, np.zeros(1), {}, 0.0, 0.0, {})]
     monkeypatch.setattr(second_mod, "screen", lambda effects, v, score=None: screens)
     monkeypatch.setattr(second_mod, "fitted", lambda start, v: candidate)
     monkeypatch.setattr(second_mod, "fit_effect", lambda effect, v, start: candidate)
+    # fitted jointly, the pair fits as the held fit did (no valley between them)
+    monkeypatch.setattr(second_mod, "joint_fit", lambda v, f1, f2: (f2, f2, f2.held_out_gain))
     first = confirmed_fit("rotor_coulomb", 190.7, T_cgt_Nm=9e-7)
     return second_mod.second_effect(ev, first, screens, ["rotor_coulomb"], N, lambda msg: None)
 
