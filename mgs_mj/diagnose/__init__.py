@@ -136,7 +136,7 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     threshold = DETECT_MIN_DCHI2 + math.log(max(n, 2))
     if chi2_0 >= threshold:  # else no effect could pass the threshold
         say(f"baseline chi2 {chi2_0:.1f} over {n} features; screening {len(cands)} effects")
-        screens = screen(cands, ev)
+        screens = screen(cands, ev, keep=N_FIT)  # the leaders exact, the rest pruned (.prune)
     else:
         say(f"baseline chi2 {chi2_0:.1f} over {n} features: within the noise floor, no effect can be detected")
     # the leaders' fits and the detection limits (which do not depend on them) run side by side

@@ -68,8 +68,10 @@ class Evaluation:
         values: the effect parameters that made it ({} for the baseline).
         u: their fit coordinates.
         model: the model.
-        tables: simulated feature tables, one per recording (None where the simulation failed).
-        z: per recording, residuals (len(GAIN_GRID), n_keys) at every gain, not capped.
+        tables: simulated feature tables, one per recording (None where the simulation failed
+            or was not run).
+        z: per recording, residuals (len(GAIN_GRID), n_keys) at every gain, not capped (None for
+            a recording not simulated: a partial evaluation, :meth:`Evaluator.evaluate` ``rows``).
     """
 
     values: dict[str, float]
@@ -82,14 +84,14 @@ class Evaluation:
         """Recording i's capped residuals at every gain, with the floors widened by ``soft``."""
         return cap(self.z[i] / soft)
 
-    def chi2(self, soft: float = 1.0) -> np.ndarray:
-        """(n_recordings, len(GAIN_GRID)) chi^2 of each recording at each gain."""
-        return np.array([np.sum(self.capped(i, soft) ** 2, axis=1) for i in range(len(self.z))])
+    def chi2(self, soft: float = 1.0, rows: Sequence[int] | None = None) -> np.ndarray:
+        """(len(rows), len(GAIN_GRID)) chi^2 of each recording of ``rows`` (all by default) at each gain."""
+        rows = range(len(self.z)) if rows is None else rows
+        return np.array([np.sum(self.capped(i, soft) ** 2, axis=1) for i in rows])
 
     def total(self, rows: Sequence[int] | None = None, soft: float = 1.0) -> tuple[float, int]:
         """(chi^2 minimised over the gain, the gain's index) summed over ``rows`` (all by default)."""
-        c = self.chi2(soft)
-        tot = (c if rows is None else c[list(rows)]).sum(axis=0)
+        tot = self.chi2(soft, rows).sum(axis=0)
         i = int(np.argmin(tot))
         return float(tot[i]), i
 
@@ -197,11 +199,19 @@ class Evaluator:
             return np.full((GAIN_GRID.size, len(self.keys[i])), 3.0 * Z_CAP)
         return z_by_gain(self.measured[i].table, table, self.keys[i])
 
-    def evaluate(self, models: Sequence[tuple[Model, dict[str, float], tuple[float, ...]]]) -> list[Evaluation]:
-        """Evaluate (model, values, u) triples; runs not in the cache are simulated (in parallel)."""
-        all_tables = self._tables([m for m, _, _ in models], self.rows, self.steps)
-        return [Evaluation(dict(values), tuple(u), model, tables, [self.z_of(i, t) for i, t in enumerate(tables)])
-                for (model, values, u), tables in zip(models, all_tables, strict=True)]
+    def evaluate(self, models: Sequence[tuple[Model, dict[str, float], tuple[float, ...]]],
+                 rows: Sequence[int] | None = None) -> list[Evaluation]:
+        """Evaluate (model, values, u) triples on the recordings ``rows`` (all by default: else a
+        partial evaluation, None in the others' place); runs not in the cache are simulated (in parallel)."""
+        rows = self.rows if rows is None else list(rows)
+        out = []
+        for (model, values, u), got in zip(models, self._tables([m for m, _, _ in models], rows, self.steps),
+                                           strict=True):
+            tables, z = [None] * len(self.measured), [None] * len(self.measured)
+            for i, t in zip(rows, got, strict=True):
+                tables[i], z[i] = t, self.z_of(i, t)
+            out.append(Evaluation(dict(values), tuple(u), model, tables, z))
+        return out
 
     def cached(self, request: tuple[Model, dict[str, float], tuple[float, ...]]) -> Evaluation | None:
         """The evaluation of a (model, values, u) request when every recording's run of it is

@@ -39,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -60,6 +60,7 @@ from mgs_mj.diagnose.evaluate import (
 )
 from mgs_mj.diagnose.local import LOCAL_BUDGET, fd_probes, local_search, response_surface, walk_valley
 from mgs_mj.diagnose.priors import implausibility, prior_penalty
+from mgs_mj.diagnose.prune import Score, evaluate_pruned
 from mgs_mj.params import Params
 
 N_FIT = 3
@@ -101,6 +102,8 @@ class Screen:
         signature: mean |residual change| per feature kind that a probe of typical size of
             the first parameter makes ({kind: mean |dz|}): the effect's measured signature.
         rank: the ranking score when :func:`screen` was given one (None: ``chi2_soft`` ranks).
+        pruned: grid points not simulated on every recording, since they could not lead
+            (:mod:`.prune`; the best point is then the best of the others).
     """
 
     effect: Effect
@@ -110,39 +113,45 @@ class Screen:
     chi2: float
     signature: dict[str, float]
     rank: float | None = None
+    pruned: int = 0
 
 
-def screen(effects: Sequence[Effect], ev: Evaluator,
-           score: Callable[[Evaluation], float] | None = None) -> list[Screen]:
+def soft_score(x: Evaluation, rows: Sequence[int]) -> float:
+    """The screen's default ranking score: chi^2 over ``rows`` with the floors widened SOFT_SCREEN-fold."""
+    return x.total(rows, soft=SOFT_SCREEN)[0]
+
+
+def screen(effects: Sequence[Effect], ev: Evaluator, score: Score | None = None,
+           keep: int | None = None) -> list[Screen]:
     """Evaluate every effect on its coarse grid (and a typical-size probe); best first: by the
-    chi^2 with floors widened SOFT_SCREEN-fold, or by ``score`` of an evaluation when given (each
-    effect's best point too)."""
-    def soft(x: Evaluation) -> float:
-        return x.total(soft=SOFT_SCREEN)[0]
-
-    rank = score or soft
-    base = ev.base
+    chi^2 with floors widened SOFT_SCREEN-fold, or by ``score`` (of an evaluation over some
+    recordings, :data:`.prune.Score`) when given (each effect's best point too). With ``keep``
+    only the first ``keep`` are exact (:func:`.prune.evaluate_pruned`): the ones that will be fitted."""
+    rank = score or soft_score
+    base, rows = ev.base, ev.rows
     requests, owners = [], []
     for e in effects:
         for j, u in enumerate(screening_points(e, base)):
             requests.append(model_request(e, base, u))
             owners.append((e.id, j == 0))
     b0 = ev.base_eval
-    evals = ev.evaluate(requests)
+    evals = evaluate_pruned(ev, requests, [o for o, _ in owners], [p for _, p in owners], rank, keep,
+                            rank(b0, rows))
     _, gi = b0.total()
-    r0 = b0.vector(ev.rows, gi)
-    names = [k for i in ev.rows for k in ev.keys[i]]
+    r0 = b0.vector(rows, gi)
+    names = [k for i in rows for k in ev.keys[i]]
     out = []
     for e in effects:
         mine = [(x, is_probe) for x, (eid, is_probe) in zip(evals, owners, strict=True) if eid == e.id]
-        pts = [b0.at(e.baseline_values(base), u_base(e, base))] + [x for x, _ in mine]
-        best = min(pts, key=rank)
+        pts = [b0.at(e.baseline_values(base), u_base(e, base))] + [x for x, _ in mine if x is not None]
+        best = min(pts, key=lambda x: rank(x, rows))
         probe = next(x for x, p in mine if p)
         kinds: dict[str, list[float]] = {}
-        for name, d in zip(names, probe.vector(ev.rows, gi) - r0, strict=True):
+        for name, d in zip(names, probe.vector(rows, gi) - r0, strict=True):
             kinds.setdefault(name.split("/")[0], []).append(abs(d))
-        out.append(Screen(e, np.array(best.u), dict(best.values), soft(best), best.total()[0],
-                          {k: float(np.mean(v)) for k, v in kinds.items()}, None if score is None else score(best)))
+        out.append(Screen(e, np.array(best.u), dict(best.values), soft_score(best, rows), best.total()[0],
+                          {k: float(np.mean(v)) for k, v in kinds.items()},
+                          None if score is None else score(best, rows), sum(x is None for x, _ in mine)))
     return sorted(out, key=lambda s: s.chi2_soft if s.rank is None else s.rank)
 
 

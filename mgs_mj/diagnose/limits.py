@@ -64,8 +64,9 @@ class _Direction:
     def limit(self, threshold: float) -> float | None:
         """The size at which D reaches the threshold (log-log interpolation when bracketed)."""
         above = [p for p in self.points if p[1] >= threshold]
-        if not above:
-            return None
+        if not above:  # a size just short of the threshold, within LIMIT_RTOL, is the limit too
+            near = [p for p in self.points if abs(p[1] / threshold - 1.0) <= LIMIT_RTOL]
+            return max(near, key=lambda p: p[1])[0] if near else None
         s2, d2 = min(above)
         below = [p for p in self.points if 0 < p[1] < threshold and p[0] < s2]
         if not below:

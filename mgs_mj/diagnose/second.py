@@ -47,6 +47,7 @@ from mgs_mj.diagnose.fit import (
 )
 from mgs_mj.diagnose.pair import joint_fit
 from mgs_mj.diagnose.priors import prior_penalty
+from mgs_mj.diagnose.prune import Score
 
 SECOND_LOOK = 0.5
 """A second effect is looked for when the first leaves chi^2 + prior penalty above this
@@ -137,20 +138,33 @@ def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str],
     return pool, "" if pool else "no candidate at another place to try"
 
 
-def projected(first: Fit, rows: Sequence[int]) -> Callable[[Evaluation], float] | None:
+def projected(first: Fit, sizes: Sequence[int]) -> Score | None:
     """The re-screen's ranking score on top of ``first``: an evaluation's chi^2 (the recordings
     ``rows``, at the true floors, minimised over the gain grid) with the first effect's linear
-    response (its Jacobian at its optimum) projected out, i.e. with the first free to move as
-    its refit on top of the second will (:func:`refit_first`). None when that Jacobian is
-    degenerate (the widened-floor chi^2 ranks then). Held at its optimum alone, a first absorbs
-    part of the second's signature; and with floors widened ten-fold, a first that fits leaves
-    little to rank (on seed 7979's two-effect case 3 the six leaders' scores were 0.5-1.0)."""
+    response (its Jacobian at its optimum, whose rows are the recordings' ``sizes`` compared
+    features in turn) projected out, i.e. with the first free to move as its refit on top of the
+    second will (:func:`refit_first`). Over some of the recordings it is the least-squares residual
+    of their rows of the Jacobian: never more than over all (a lower bound, :mod:`.prune`). None
+    when the Jacobian is degenerate (the widened-floor chi^2 ranks then). Held at its optimum
+    alone, a first absorbs part of the second's signature; and with floors widened ten-fold, a
+    first that fits leaves little to rank (on seed 7979's two-effect case 3 the six leaders'
+    scores were 0.5-1.0)."""
     J = first.jacobian
     if J.ndim != 2 or not np.all(np.isfinite(J)) or np.linalg.matrix_rank(J) < J.shape[1]:
         return None
-    q, _ = np.linalg.qr(J)
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    bases: dict[tuple[int, ...], np.ndarray] = {tuple(range(len(sizes))): np.linalg.qr(J)[0]}
 
-    def score(x: Evaluation) -> float:
+    def basis(rows: tuple[int, ...]) -> np.ndarray:
+        """An orthonormal basis of the range of the Jacobian's rows of ``rows``."""
+        if rows not in bases:
+            Js = np.concatenate([J[starts[i]:starts[i + 1]] for i in rows])
+            u, sv, _ = np.linalg.svd(Js, full_matrices=False)
+            bases[rows] = u[:, sv > sv.max(initial=0.0) * 1e-12]
+        return bases[rows]
+
+    def score(x: Evaluation, rows: Sequence[int]) -> float:
+        q = basis(tuple(rows))
         rs = [x.vector(rows, gi) for gi in range(len(GAIN_GRID))]
         return float(min(np.sum((r - q @ (q.T @ r)) ** 2) for r in rs))
 
@@ -164,7 +178,8 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     if not pool:
         return Second(None, why_not, [])
     view = ev.rebased(first.best)
-    ranked = screen([e.for_baseline(view.base) for e in pool], view, projected(first, view.rows))
+    ranked = screen([e.for_baseline(view.base) for e in pool], view,
+                    projected(first, [len(k) for k in view.keys]), keep=SECOND_FIT)
     say(f"screened on top of {first.effect.id}: " + ", ".join(
         f"{s.effect.id} {s.chi2_soft if s.rank is None else s.rank:.1f}" for s in ranked[:6]))
     fits = view.concurrently(lambda s: fitted(s, view), ranked[:SECOND_FIT])

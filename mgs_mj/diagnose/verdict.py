@@ -206,7 +206,7 @@ def fmt_params(doc: dict[str, dict[str, Any]]) -> str:
 
 def _screened_doc(found) -> list[dict[str, Any]]:
     return [{"effect": s.effect.id, "grid_chi2": s.chi2, "grid_chi2_soft": s.chi2_soft,
-             "grid_best": s.values, "signature": s.signature,
+             "grid_best": s.values, "signature": s.signature, "pruned_points": s.pruned,
              "fitted": any(f.effect is s.effect for f in found.fits)} for s in found.screens]
 
 
@@ -225,7 +225,8 @@ def _runners_doc(found, base: Params) -> list[dict[str, Any]]:
                         "chi2": None, "grid_chi2": s.chi2, "prior_penalty": None, "implausible": None,
                         "penalised_chi2": None, "held_out_gain": None,
                         "why_lost": (f"its signature explains less of the mismatch: best screening-grid chi2 "
-                                     f"{s.chi2:.1f} (not refined)")})
+                                     f"{s.chi2:.1f} (not refined" + (f"; {s.pruned} grid points, which could not "
+                                     "lead, not simulated on every recording)" if s.pruned else ")"))})
     return runners
 
 

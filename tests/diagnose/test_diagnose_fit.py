@@ -46,6 +46,28 @@ def test_screen_ranks_the_hidden_effect_first(inductance_case, screened):
     assert screened[0].signature["freq"] > screened[0].signature["count"]  # a waveform-level effect
 
 
+def test_a_pruned_screen_keeps_the_leaders_and_their_best_points_with_fewer_runs(inductance_case):
+    """Screened keeping one leader: the same leader at the same grid point and score as the
+    exhaustive screen, every probe complete, fewer runs (a fresh cache for each)."""
+    effects = [by_id(e) for e in ("coil_inductance", "rotor_quadratic_drag", "flux", "weight_viscous", "deadband")]
+    counts, screens = [], []
+    for keep in (None, 1):
+        with Evaluator(inductance_case.measured, Params.nominal()) as ev:
+            n0 = ev.n_runs
+            screens.append(screen(effects, ev, keep=keep))
+            counts.append(ev.n_runs - n0)
+    full, pruned = screens
+    assert pruned[0].effect is full[0].effect and np.array_equal(pruned[0].u, full[0].u)
+    assert pruned[0].chi2_soft == full[0].chi2_soft and pruned[0].chi2 == full[0].chi2
+    assert sum(s.pruned for s in pruned) > 0 and all(s.pruned == 0 for s in full)
+    assert [s.signature for s in sorted(pruned, key=lambda s: s.effect.id)] == [
+        s.signature for s in sorted(full, key=lambda s: s.effect.id)]
+    for s in pruned[1:]:  # the others: their best simulated point, never better than the leader
+        assert s.chi2_soft >= pruned[0].chi2_soft
+        assert s.chi2_soft >= next(f for f in full if f.effect is s.effect).chi2_soft
+    assert counts[1] < 0.8 * counts[0]
+
+
 def test_fit_recovers_the_inductance_with_its_error_and_validates_on_held_out(inductance_case, screened):
     fit = fit_effect(screened[0].effect, inductance_case, screened[0])
     value, se = fit.best.values["L_coil_H"], fit.stderr["L_coil_H"]

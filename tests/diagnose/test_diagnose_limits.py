@@ -6,7 +6,8 @@ import json
 import pytest
 
 from mgs_mj.diagnose import diagnose
-from mgs_mj.diagnose.limits import limit_sentence
+from mgs_mj.diagnose.grammar import by_id
+from mgs_mj.diagnose.limits import LIMIT_RTOL, _Direction, limit_sentence
 from mgs_mj.diagnose.synth import Condition, make_recording
 from mgs_mj.params import Params
 
@@ -40,3 +41,12 @@ def test_an_effect_at_3x_its_limit_is_detected_and_at_0_3x_it_is_not(clean, fact
     assert (d.verdict == "missing_physics" and d.effect == "coil_inductance") is found
     if not found:
         assert d.verdict == "none"
+
+
+def test_a_size_just_short_of_the_threshold_is_the_limit_and_one_far_short_is_none():
+    """The search stops at a signal within LIMIT_RTOL of the threshold; from below, that size is
+    the limit (it had been dropped for want of a point above); far below there is none."""
+    d = _Direction(by_id("coil_inductance"), 1, 1.0, points=[(0.02, 0.01), (0.04, (1 - 0.5 * LIMIT_RTOL) * 29.0)])
+    assert d.next_size(29.0) is None and d.limit(29.0) == 0.04
+    d.points = [(0.02, 0.01), (0.04, 0.3 * 29.0)]
+    assert d.limit(29.0) is None and d.next_size(29.0) > 0.04

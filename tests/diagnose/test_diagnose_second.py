@@ -18,10 +18,10 @@ SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in it
 
 
 def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
-    view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently, rows=[0])
+    view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently, rows=[0], keys=[["a"]])
     ev = types.SimpleNamespace(rebased=lambda best: view, concurrently=SERIAL.concurrently)
     screens = [Screen(candidate.effect, np.zeros(1), {}, 0.0, 0.0, {})]
-    monkeypatch.setattr(second_mod, "screen", lambda effects, v, score=None: screens)
+    monkeypatch.setattr(second_mod, "screen", lambda effects, v, score=None, keep=None: screens)
     monkeypatch.setattr(second_mod, "fitted", lambda start, v: candidate)
     monkeypatch.setattr(second_mod, "fit_effect", lambda effect, v, start: candidate)
     # fitted jointly, the pair fits as the held fit did (no valley between them)
@@ -195,8 +195,24 @@ def test_the_rescreen_ranks_with_the_first_effects_linear_response_projected_out
     e = rng.normal(size=40)
     e -= J[:, 0] * (J[:, 0] @ e) / (J[:, 0] @ J[:, 0])
     first = dataclasses.replace(confirmed_fit("detent_imbalance", 150.0, detent_asym=0.45), jacobian=J)
-    score = second_mod.projected(first, [0])
+    score = second_mod.projected(first, [40])
     at = types.SimpleNamespace(vector=lambda rows, gi: 3.0 * J[:, 0] + e * (1.0 + abs(gi - 20)))
-    assert score(at) == pytest.approx(float(e @ e))
-    assert np.sum((3.0 * J[:, 0] + e) ** 2) > 5 * score(at)  # held at its optimum, the first's part counts
-    assert second_mod.projected(confirmed_fit("detent_imbalance", 150.0), [0]) is None
+    assert score(at, [0]) == pytest.approx(float(e @ e))
+    assert np.sum((3.0 * J[:, 0] + e) ** 2) > 5 * score(at, [0])  # held at its optimum, the first's part counts
+    assert second_mod.projected(confirmed_fit("detent_imbalance", 150.0), [40]) is None
+
+
+def test_the_projected_score_over_some_recordings_bounds_it_over_all(confirmed_fit):
+    """Two recordings (25 + 15 features): each one's least-squares residual is at most the
+    whole's, and the two add up to no more than it (what the pruned re-screen relies on)."""
+    rng = np.random.default_rng(11)
+    J, r = rng.normal(size=(40, 2)), rng.normal(size=40)
+    first = dataclasses.replace(confirmed_fit("weight_viscous", 18.0, b_m_Nms=8e-6), jacobian=J)
+    score = second_mod.projected(first, [25, 15])
+    at = types.SimpleNamespace(vector=lambda rows, gi: np.concatenate([r[:25] if i == 0 else r[25:] for i in rows]))
+    whole, a, b = score(at, [0, 1]), score(at, [0]), score(at, [1])
+    x = np.linalg.lstsq(J, r, rcond=None)[0]
+    assert whole == pytest.approx(float(np.sum((r - J @ x) ** 2)))
+    assert 0 < a < whole and 0 < b < whole and a + b <= whole + 1e-9
+    xa = np.linalg.lstsq(J[:25], r[:25], rcond=None)[0]
+    assert a == pytest.approx(float(np.sum((r[:25] - J[:25] @ xa) ** 2)))
