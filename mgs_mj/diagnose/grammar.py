@@ -63,11 +63,16 @@ FORMS = {
     "eccentricity": "eccentricity (imbalance)", "offset": "offset (excitation transform)",
 }
 """Form id -> plain name."""
-FAMILIES = {"loss": ("coulomb", "viscous", "quadratic")}
-"""Families of forms that, at one place, take energy from the same motion and differ only in
-how it depends on speed (dry friction: not at all; viscous damping: in proportion; a
-speed-squared drag: as its square), which the recordings' integrated features (pulse rate,
-count, energy) see only through the spread of speeds they cover. A named effect's family
+FAMILIES = {"loss": ("coulomb", "viscous", "quadratic"), "detent": ("detent", "asymmetry")}
+"""Families of forms that, at one place, act through the same part of the motion and that the
+recordings' integrated features (pulse rate, count, energy) tell apart only indirectly. Losses
+take energy from the same motion and differ only in how it depends on speed (dry friction: not
+at all; viscous damping: in proportion; a speed-squared drag: as its square), seen only through
+the spread of speeds the recordings cover. The rotor's magnetic detent holds the spring until
+its torque passes the well's depth: a deeper detent (eq. (11)'s T_D) and a well-to-well
+asymmetry both move that release threshold, one for every well, the other for every second
+one (the blind seed 3141's two-effect case 2 named the asymmetry where the depth was hidden,
+beside a flux linkage, and never fitted the depth in its place). A named effect's family
 members at its place are its rival forms (:mod:`.forms`)."""
 
 
@@ -191,11 +196,23 @@ def by_id(effect_id: str) -> Effect:
     raise ValueError(f"unknown effect {effect_id!r} (known: {', '.join(e.id for e in candidates())})")
 
 
+FAMILY_CLAUSES = {
+    "loss": "the forms take energy from the same motion and differ only in how the loss grows with speed",
+    "detent": ("both move the torque the spring must pass to release the rotor, the depth at every well and the "
+               "asymmetry at every other one"),
+}
+"""Family -> why its forms are hard to tell apart, as a report says it."""
+
+
+def family_of(effect: Effect) -> str | None:
+    """The family of :data:`FAMILIES` an effect's form belongs to (None: none)."""
+    return next((name for name, forms in FAMILIES.items() if effect.form in {FORMS[f] for f in forms}), None)
+
+
 def same_family(a: Effect, b: Effect) -> bool:
     """Whether ``b`` is a rival form of ``a``: another candidate at the same place whose form
     is in the same family of :data:`FAMILIES` (the forms compared by their plain names)."""
-    families = [{FORMS[f] for f in forms} for forms in FAMILIES.values()]
-    return a.id != b.id and a.place == b.place and any({a.form, b.form} <= fam for fam in families)
+    return a.id != b.id and a.place == b.place and family_of(a) is not None and family_of(a) == family_of(b)
 
 
 def cell_of(effect_id: str) -> tuple[str, str]:

@@ -19,7 +19,7 @@ from mgs_mj.diagnose.fit import (
     penalised,
     within_floor,
 )
-from mgs_mj.diagnose.grammar import by_id
+from mgs_mj.diagnose.grammar import FAMILY_CLAUSES, by_id, family_of
 from mgs_mj.diagnose.inputs import Rejected
 from mgs_mj.diagnose.nextexp import proposal_sentence
 from mgs_mj.diagnose.priors import prior_z
@@ -426,6 +426,5 @@ def _forms_sentence(forms, n: int, base: Params) -> str:
                           f"penalised chi2 {r.score:.1f})" for r in mine)
         out += (f" These recordings do not pin down the form of {by_id(named).plain} ({named}{held}: penalised "
                 f"chi2 {mine[0].named_score:.1f}): {names} fits about as well (within {AMBIGUOUS_DCHI2:g}, or "
-                f"better); the forms take energy from the same motion and differ only in how the loss grows with "
-                f"speed.")
+                f"better); {FAMILY_CLAUSES[family_of(by_id(named))]}.")
     return out

@@ -86,15 +86,15 @@ def test_a_pairs_rival_form_is_compared_as_a_whole_pair_once_the_other_effect_is
     hidden viscous loss fits worse with the imbalance held where the drag put it, but as well
     once the imbalance is refitted on top of it; dry friction does not, even refitted."""
     first, drag = _fit("detent_imbalance", 122.5), _fit("weight_quadratic_drag", 24.6)
-    partial = {"weight_viscous": 32.3, "weight_coulomb": 27.0}
-    refitted = {"weight_viscous": 24.0, "weight_coulomb": 30.0}
+    partial = {"weight_viscous": 32.3, "weight_coulomb": 27.0, "detent_torque": 140.0}
+    refitted = {"weight_viscous": 24.0, "weight_coulomb": 30.0, "detent_torque": 60.0}
     asked = _patch(monkeypatch, partial)
     monkeypatch.setattr(forms, "refit_first", lambda ev, other, on: _fit(other.effect.id, refitted[on.effect.id]))
     out = forms.pair_rivals(_View(), first, Second(drag, "added", []), candidates(), N)
     assert [(r.fit.effect.id, r.instead_of, r.held) for r in out] == [
         ("weight_viscous", "weight_quadratic_drag", "detent_imbalance")]
     assert out[0].score < out[0].named_score + AMBIGUOUS_DCHI2 and out[0].fit.chi2 == 32.3
-    assert sorted(asked) == ["weight_coulomb", "weight_viscous"]  # the imbalance has no rival forms
+    assert sorted(asked) == ["detent_torque", "weight_coulomb", "weight_viscous"]  # the imbalance's: far worse
 
 
 def _selection(winner: Fit):

@@ -79,7 +79,7 @@ def test_every_generated_candidate_changes_the_simulation_and_the_audit_closes(e
     assert b.audit["load_J"] != pytest.approx(a.audit["load_J"], rel=1e-3)
 
 
-def test_rival_forms_are_the_loss_family_at_the_same_place_only():
+def test_rival_forms_are_a_family_at_the_same_place_only():
     from mgs_mj.diagnose.grammar import same_family
 
     def rivals(eid, cands=None):
@@ -88,6 +88,9 @@ def test_rival_forms_are_the_loss_family_at_the_same_place_only():
     assert rivals("weight_viscous") == ["weight_coulomb", "weight_quadratic_drag"]
     assert rivals("rotor_quadratic_drag") == ["rotor_coulomb", "rotor_viscous"]
     assert rivals("ratchet_coulomb") == []  # the rectifier's friction has no other loss form there
-    assert rivals("flux") == [] and rivals("spring_stiffness") == []  # not a loss form
+    assert rivals("flux") == [] and rivals("spring_stiffness") == []  # in no family
+    assert rivals("detent_torque") == ["detent_imbalance"] and rivals("detent_imbalance") == ["detent_torque"]
+    from mgs_mj.diagnose.grammar import FAMILIES, FAMILY_CLAUSES
+    assert set(FAMILY_CLAUSES) == set(FAMILIES)  # every family says why its forms are hard to tell apart
     left_out = candidates(without=["weight_viscous"])  # the stand-in keeps its place and form
     assert rivals("cell_weight_viscous", left_out) == ["weight_coulomb", "weight_quadratic_drag"]
