@@ -51,8 +51,8 @@ def joint_fit(ev: Evaluator, first: Fit, second: Fit) -> tuple[Fit, Fit, float]:
     u1 = a.params[0].to_u(first.best.values[a.params[0].name], base)
     u2 = b.params[0].to_u(second.best.values[b.params[0].name], base)
     lo, hi = u_bounds(b, base)
-    held = np.unique(np.append(np.linspace(lo[0], hi[0], b.grid_points), u2))
-    seen = profile_lines(ev, comp, np.array([u1, u2]), 0, grid_spacing(a, base) / 2, held)
+    values2 = np.unique(np.append(np.linspace(lo[0], hi[0], b.grid_points), u2))
+    seen = profile_lines(ev, comp, np.array([u1, u2]), 0, grid_spacing(a, base) / 2, values2)
     best = min([ev.one(*model_request(comp, base, [u1, u2])), *seen], key=lambda x: x.total()[0])
     near = np.clip(best.u[1] + np.linspace(-0.5, 0.5, PROFILE_POINTS) * grid_spacing(b, base), lo[0], hi[0])
     seen += profile_lines(ev, comp, np.array(best.u), 0, grid_spacing(a, base) / 4, np.unique(near))
@@ -61,13 +61,13 @@ def joint_fit(ev: Evaluator, first: Fit, second: Fit) -> tuple[Fit, Fit, float]:
     view = ev.rebased(ev.one(*model_request(a, base, pair.best.u[:1])))  # the first alone at its joint value
     two = b.for_baseline(view.base)
     at = view.one(*model_request(two, view.base, pair.best.u[1:]))
-    held = fit_at(two, view, at, [], fd_probes(view, two, at), 0)
-    cross_validate(held, view)
+    conditional = fit_at(two, view, at, [], fd_probes(view, two, at), 0)
+    cross_validate(conditional, view)
     name1, name2 = a.params[0].name, b.params[0].name
     one = dataclasses.replace(pair, effect=a, best=pair.best.at({name1: pair.best.values[name1]}, pair.best.u[:1]),
                               stderr={name1: pair.stderr.get(name1, math.nan)}, jacobian=pair.jacobian[:, :1],
                               prior=0.0, held_out_gain=math.nan, folds=[])
-    second_part = dataclasses.replace(held, best=pair.best.at({name2: pair.best.values[name2]}, pair.best.u[1:]),
+    second_part = dataclasses.replace(conditional, best=pair.best.at({name2: pair.best.values[name2]}, pair.best.u[1:]),
                                       stderr={name2: pair.stderr.get(name2, math.nan)},
                                       prior=pair.prior - first.prior)
-    return one, second_part, held.held_out_gain
+    return one, second_part, conditional.held_out_gain
