@@ -14,8 +14,10 @@ effect score among complete points (each effect also holds the baseline's score)
 point cannot make its effect a leader, nor be a leader's best point: the leaders, their
 order and their best points are those of the exhaustive screen, and so is every decision
 taken from them. The other effects keep their best complete point, an upper bound of their
-grid's best. On five development cases of the proof the first screen simulated 36-77 % of
-the exhaustive screen's runs (``docs/diagnosis.md``, "What the search simulates").
+grid's best. ``python experiments/prune_check.py --seed 41 --index 0 --mode single --short``
+printed 453 runs against the whole screening's 648, the same leaders; on development seed 7979's
+pair cases the whole diagnosis ran 13-15 % fewer simulations with the same results
+(``docs/diagnosis.md``, "What the search simulates").
 """
 
 from __future__ import annotations
