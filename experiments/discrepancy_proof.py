@@ -267,6 +267,19 @@ def make_recordings(spec: dict, tmp: Path) -> tuple[list[Path], list[str]]:
     return dirs, used
 
 
+def measured_case(spec: dict) -> tuple[list, list[str]]:
+    """The case's recordings made (in a temporary directory, written and read back as a user's
+    would be) and measured as the diagnosis measures them (:func:`mgs_mj.diagnose.compare.measure`),
+    with the integrators used: for the scripts that study one case."""
+    from mgs_mj.diagnose.compare import measure
+    from mgs_mj.diagnose.inputs import load_recordings
+
+    with tempfile.TemporaryDirectory() as tmp:
+        dirs, used = make_recordings(spec, Path(tmp))
+        accepted, _ = load_recordings(dirs)
+    return [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)], used
+
+
 def _recovery(spec: dict, doc: dict) -> dict[str, float]:
     """Relative errors of the fitted values of the hidden parameters that were named."""
     truth, values = spec["truth"], {}

@@ -16,17 +16,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import discrepancy_proof as proof  # noqa: E402
 
-from mgs_mj.diagnose.compare import MODEL_STEPS, measure  # noqa: E402
+from mgs_mj.diagnose.compare import MODEL_STEPS  # noqa: E402
 from mgs_mj.diagnose.effects import Model  # noqa: E402
 from mgs_mj.diagnose.evaluate import Evaluator  # noqa: E402
-from mgs_mj.diagnose.inputs import load_recordings  # noqa: E402
 from mgs_mj.params import Params  # noqa: E402
 
 STEPS = ((None, 5e-5), (5e-4, 5e-5), (5e-4, 2.5e-5))
@@ -46,10 +44,7 @@ def main() -> int:
     for k, v in hidden.items():
         for f in (1 - args.rel, 1 + args.rel):
             models[f"{k} x{f:.3f}"] = truth.replace(**{k: v * f})
-    with tempfile.TemporaryDirectory() as tmp:
-        dirs, used = proof.make_recordings(spec, Path(tmp))
-        accepted, _ = load_recordings(dirs)
-    measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
+    measured, used = proof.measured_case(spec)
     print(f"{args.mode} case {args.index} of seed {args.seed} ({'short' if args.short else 'full'}): {spec['kind']}, "
           f"hidden {hidden}, {len(measured)} recordings made by {sorted(set(used))}; the diagnosis runs at "
           f"{MODEL_STEPS}")

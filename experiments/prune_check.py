@@ -13,18 +13,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import discrepancy_proof as proof  # noqa: E402
 
-from mgs_mj.diagnose.compare import measure  # noqa: E402
 from mgs_mj.diagnose.evaluate import Evaluator  # noqa: E402
 from mgs_mj.diagnose.fit import N_FIT, screen  # noqa: E402
 from mgs_mj.diagnose.grammar import candidates  # noqa: E402
-from mgs_mj.diagnose.inputs import load_recordings  # noqa: E402
 from mgs_mj.params import Params  # noqa: E402
 
 
@@ -34,10 +31,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2, help="simulation processes (2)")
     args = ap.parse_args()
     spec = proof.case_from(args)
-    with tempfile.TemporaryDirectory() as tmp:
-        dirs, _ = proof.make_recordings(spec, Path(tmp))
-        accepted, _ = load_recordings(dirs)
-    measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
+    measured, _ = proof.measured_case(spec)
     base = Params.nominal(spec["baseline"])
     cands = [e.for_baseline(base) for e in candidates()]
     if not any(m.spec.kind == "imu" for m in measured):
