@@ -19,9 +19,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import discrepancy_proof as proof  # noqa: E402
 
+from mgs_mj.diagnose import search_candidates  # noqa: E402
 from mgs_mj.diagnose.evaluate import Evaluator  # noqa: E402
 from mgs_mj.diagnose.fit import N_FIT, screen  # noqa: E402
-from mgs_mj.diagnose.grammar import candidates  # noqa: E402
 from mgs_mj.params import Params  # noqa: E402
 
 
@@ -33,9 +33,7 @@ def main() -> int:
     spec = proof.case_from(args)
     measured, _ = proof.measured_case(spec)
     base = Params.nominal(spec["baseline"])
-    cands = [e.for_baseline(base) for e in candidates()]
-    if not any(m.spec.kind == "imu" for m in measured):
-        cands = [e for e in cands if not e.imu_only]
+    cands = search_candidates(measured, base)
     print(f"{args.mode} case {args.index} of seed {args.seed}: {spec['kind']}, {len(measured)} recordings, "
           f"{len(cands)} candidates")
     leaders, runs = {}, {}

@@ -29,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import MODEL_STEPS, describe_location, locate, measure
+from mgs_mj.diagnose.compare import MODEL_STEPS, Measured, describe_location, locate, measure
+from mgs_mj.diagnose.effects import Effect
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select, within_floor
 from mgs_mj.diagnose.forms import FormRival, adopt_better, explanation_rivals
@@ -43,7 +44,19 @@ from mgs_mj.diagnose.verdict import Diagnosis, fit_metrics, fit_residuals, fmt_p
 from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
 
-__all__ = ["Diagnosis", "Search", "diagnose", "baseline_params"]
+__all__ = ["Diagnosis", "Search", "diagnose", "baseline_params", "search_candidates"]
+
+
+def search_candidates(measured: Sequence[Measured], base: Params,
+                      effects: Sequence[str] | None = None) -> list[Effect]:
+    """The candidate effects a diagnosis of ``measured`` tries, for the baseline ``base``: ``effects``
+    (ids; default every candidate of the grammar, :func:`.grammar.candidates`), without the IMU-only
+    ones when no recording is an IMU run."""
+    chosen = candidates() if effects is None else [by_id(e) for e in effects]
+    cands = [e.for_baseline(base) for e in chosen]
+    if not any(m.spec.kind == "imu" for m in measured):
+        cands = [e for e in cands if not e.imu_only]
+    return cands
 
 
 def baseline_params(baseline: str | Path | Params) -> Params:
@@ -80,10 +93,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         for note in rec.notes:
             say(f"{name}: {note}")
     measured = [measure(rec, name, i) for i, (name, rec) in enumerate(accepted)]
-    chosen = candidates() if effects is None else [by_id(e) for e in effects]
-    cands = [e.for_baseline(base) for e in chosen]
-    if not any(m.spec.kind == "imu" for m in measured):
-        cands = [e for e in cands if not e.imu_only]
+    cands = search_candidates(measured, base, effects)
     desc = base.damping if str(baseline) in ("hybrid", "viscous") else str(baseline)
     say(f"baseline ({desc}) on {len(measured)} recordings")
     steps = MODEL_STEPS if timestep is None else (timestep, min(timestep, MODEL_STEPS[1]))

@@ -1,8 +1,9 @@
-"""Rival forms at one place: whether the recordings tell which form a named loss takes.
+"""Rival forms at one place: whether the recordings tell which form a named effect takes.
 
-A named effect whose form is in a family of :data:`.grammar.FAMILIES` (dry friction,
-viscous damping, a speed-squared drag) has rivals at its own place that take energy from
-the same motion and differ only in how the loss grows with speed. The screening and the
+A named effect whose form is in a family of :data:`.grammar.FAMILIES` has rivals at its own
+place that act through the same part of the motion (dry friction, viscous damping and a
+speed-squared drag take energy from the same motion and differ only in how the loss grows with
+speed; the detent's depth and asymmetry both move the rotor's release threshold). The screening and the
 leaders' fits are a search, not a comparison of those forms: the held-out proof named a
 speed-squared drag on the weight where viscous damping was hidden (seed 6161) and viscous
 damping on the rotor where a speed-squared drag was (seed 7272), each as the second effect
