@@ -43,7 +43,6 @@ from mgs_mj.diagnose.fit import (
     penalised,
     screen,
     select,
-    within_floor,
 )
 from mgs_mj.diagnose.pair import joint_fit
 from mgs_mj.diagnose.priors import prior_penalty
@@ -283,7 +282,7 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
     """The first effect and the second on top of it: the winner's, or, when a runner-up that
     was detected and confirmed at another place makes a better pair (a lower penalised score,
     :func:`_total`), the runner-up's (every such runner-up is tried); then the swap step
-    (:func:`_swap`) and, when the pair still misfits beyond the floor, :func:`from_second`.
+    (:func:`_swap`) and, when the pair still misfits more than a true explanation does, :func:`from_second`.
     Forward selection from the winner alone can start from a stand-in: with viscous loss on
     the weight and a softer spring hidden, weight dry friction fits best alone, and nothing at
     another place completes it. A stand-in at the place of one hidden
@@ -325,8 +324,9 @@ def _alone(ev: Evaluator, found: Fit) -> Fit:
 
 def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Screen], n: int,
                 say: Callable[[str], None]) -> tuple[Fit, Second, str]:
-    """When the best pair still misfits beyond the noise floor, the search once more with its
-    second in the first's role: the second fitted alone (from its values in the pair), and when
+    """When the best pair leaves more misfit than a true explanation does once fitted (chi^2 +
+    prior penalty above SECOND_LOOK n, the calibration of :func:`look_for_second`), the search
+    once more with its second in the first's role: the second fitted alone (from its values in the pair), and when
     it is detected and confirmed against the baseline, every candidate at another place screened
     again on top of it (:func:`second_effect`); the new pair is kept when its penalised score
     (:func:`_total`) is lower. The first screening ranks candidates by how much of the *whole*
@@ -339,7 +339,7 @@ def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Scr
     effects, the pair's second, rotor dry friction, is not confirmed alone: no help there.
 
     Returns (first, second, why the pair was replaced or "")."""
-    if second.fit is None or within_floor(*second.misfit(first), n):
+    if second.fit is None or sum(second.misfit(first)) <= SECOND_LOOK * n:
         return first, second, ""
     alone = _alone(ev, second.fit)
     if select([alone], ev.base_eval.total()[0], n).winner is None:

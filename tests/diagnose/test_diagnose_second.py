@@ -92,6 +92,7 @@ def test_the_swap_step_replaces_a_stand_in_first_when_the_pair_fits_better(monke
                                  whole_prior=25.0)
 
     monkeypatch.setattr(second_mod, "_swapped", swapped)
+    monkeypatch.setattr(second_mod, "from_second", lambda ev, first, second, *a: (first, second, ""))
     first, second, why = second_mod.best_pair(SERIAL, sel, [], N, lambda msg: None)
     assert tried == ["detent_torque"] and first is torque and second.whole_prior == 25.0
     assert second.misfit(first) == (16.2, 25.0) and "detent_torque in place of detent_imbalance" in why
@@ -142,8 +143,10 @@ def test_every_confirmed_runner_up_at_another_place_starts_a_pair_search(monkeyp
 def test_a_pair_beyond_the_floor_is_searched_again_from_its_second(monkeypatch, confirmed_fit):
     """Seed 7979's two-effect case 4: a stiffer spring plus rotor dry friction leaves chi2 356.7
     over 78 features (beyond the floor 115.5); the rotor's loss alone, with the coil inductance
-    on top, fits to 80: that pair is the story. Within the floor, or with the second alone not
-    confirmed, or with a worse new pair, the pair is kept."""
+    on top, fits to 80: that pair is the story. A pair under the floor but above half the
+    features (seed 2718's case 2: 93.0 over 79) is searched again too; one that fits as a true
+    explanation does is not. With the second alone not confirmed, or with a worse new pair,
+    the pair is kept."""
     base = Params.nominal()
     spring = confirmed_fit("spring_stiffness", 985.7, k_Nm_per_rad=1.2 * base.k_Nm_per_rad)
     rotor = confirmed_fit("rotor_coulomb", 356.7, T_cgt_Nm=2.8e-6)
@@ -158,8 +161,10 @@ def test_a_pair_beyond_the_floor_is_searched_again_from_its_second(monkeypatch, 
     first, second, why = second_mod.from_second(ev, spring, pair, [], N, lambda msg: None)
     assert calls == [rotor] and first is alone and second.fit is inductance
     assert "from rotor_coulomb (its second) alone, coil_inductance on top explains the data better" in why
-    within = second_mod.Second(confirmed_fit("rotor_coulomb", 60.0), "ok", [])
-    assert second_mod.from_second(ev, spring, within, [], N, lambda msg: None)[1] is within and len(calls) == 1
+    band = second_mod.Second(confirmed_fit("rotor_coulomb", 60.0), "ok", [])  # under the floor, above N / 2
+    assert second_mod.from_second(ev, spring, band, [], N, lambda msg: None)[1] is band and len(calls) == 2
+    within = second_mod.Second(confirmed_fit("rotor_coulomb", 0.4 * N), "ok", [])
+    assert second_mod.from_second(ev, spring, within, [], N, lambda msg: None)[1] is within and len(calls) == 2
     monkeypatch.setattr(second_mod, "second_effect",
                         lambda ev, first, *a: second_mod.Second(confirmed_fit("coil_inductance", 400.0), "", []))
     assert second_mod.from_second(ev, spring, pair, [], N, lambda msg: None)[1] is pair
