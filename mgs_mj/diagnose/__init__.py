@@ -154,8 +154,8 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     tasks.append(limit_search(cands, ev, threshold))
     *fits, limits = ev.concurrently(lambda task: task(), tasks)
     for f in fits:
-        say(f"fitted {f.effect.id}: chi2 {f.chi2:.1f}, held-out gain {f.held_out_gain:.1f}, "
-            f"{fmt_params(param_doc(f, base))}")
+        say(f"fitted {f.effect.id}: chi2 {f.chi2:.1f} (roughness {f.roughness:.1f}), held-out gain "
+            f"{f.held_out_gain:.1f}, {fmt_params(param_doc(f, base))}")
     say(f"detection limits of {len(cands)} effects")
     sel = select(fits, chi2_0, n)
     after, second, last, forms = None, None, None, []

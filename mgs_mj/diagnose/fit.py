@@ -173,6 +173,7 @@ class Fit:
         folds: per held-out recording: its index, the refit values, its held-out gain.
         prior: its plausibility penalty, -2 ln prior relative to the baseline (see :mod:`.priors`).
         implausible: plain words for the measured quantities it moves by 2 sigma or more ("" if none).
+        roughness: chi^2's roughness around the optimum (:func:`_stderr`'s R).
     """
 
     effect: Effect
@@ -186,6 +187,7 @@ class Fit:
     folds: list[dict] = dataclasses.field(default_factory=list)
     prior: float = 0.0
     implausible: str = ""
+    roughness: float = 0.0
 
     @property
     def k(self) -> int:
@@ -261,8 +263,8 @@ def fit_at(effect: Effect, ev: Evaluator, best: Evaluation, seen: Sequence[Evalu
     J = np.column_stack([(p.vector(ev.rows, gi) - r0) / (p.u[j] - best.u[j]) for j, p in enumerate(probes)])
     fit = Fit(effect, best, chi2, float(GAIN_GRID[gi]), {}, J, n_eval + len(probes),
               prior=prior_penalty(best.model.params, base), implausible=implausibility(best.model.params, base))
-    fit.stderr = _stderr(fit, base, sum(len(k) for k in ev.keys), [*seen, *probes],
-                         DESIGN_SIZE * grid_spacing(effect, base))
+    fit.stderr, fit.roughness = _stderr(fit, base, sum(len(k) for k in ev.keys), [*seen, *probes],
+                                        DESIGN_SIZE * grid_spacing(effect, base))
     return fit
 
 
@@ -273,9 +275,10 @@ def fitted(start: Screen, ev: Evaluator) -> Fit:
     return fit
 
 
-def _stderr(fit: Fit, base: Params, n: int, seen: Sequence[Evaluation], radius: float) -> dict[str, float]:
-    """Standard errors, the largest of three estimates, inflated by sqrt(chi^2 / (n - k)) when
-    that exceeds 1:
+def _stderr(fit: Fit, base: Params, n: int, seen: Sequence[Evaluation],
+            radius: float) -> tuple[dict[str, float], float]:
+    """(standard errors, chi^2's roughness R around the optimum): the errors the largest of
+    three estimates, inflated by sqrt(chi^2 / (n - k)) when that exceeds 1:
 
     * the Gauss-Newton curvature J^T J at the optimum (delta chi^2 = 1);
     * the response surface A through the evaluated points (see :func:`response_surface`):
@@ -305,7 +308,7 @@ def _stderr(fit: Fit, base: Params, n: int, seen: Sequence[Evaluation], radius: 
     ok = np.array([x.u for x in near if x.total()[0] <= fit.chi2 + 1.0 + rough] + [list(u0)])
     var = np.maximum(var, ((ok.max(axis=0) - ok.min(axis=0)) / 2.0) ** 2)
     return {p.name: float(math.sqrt(var[j] * inflate) * p.dvalue_du(fit.best.u[j], base))
-            for j, p in enumerate(fit.effect.params)}
+            for j, p in enumerate(fit.effect.params)}, float(rough)
 
 
 def cross_validate(fit: Fit, ev: Evaluator) -> None:

@@ -13,7 +13,8 @@ with the first held at its optimum, the better kept, and it is added only when i
 passes the same tests as a first effect, now against the first effect's model: a chi^2
 drop beyond DETECT_MIN_DCHI2 + k ln n, net of its own plausibility prior penalty (two
 effects are the less likely story: a second that needs an implausible change of a
-measured quantity must buy it with fit), and a held-out gain of HOLDOUT_MIN_GAIN. Its
+measured quantity must buy it with fit) and beyond chi^2's roughness at the first's optimum
+(:func:`second_threshold`), and a held-out gain of HOLDOUT_MIN_GAIN. Its
 standard errors are widened to the pair's joint ones (:func:`joint_errors`, applied by the
 search to the pair it tells, after the rival forms). Once a second
 is added, the first is refitted on top of it (one coordinate-descent pass). :func:`best_pair`
@@ -170,6 +171,20 @@ def projected(first: Fit, sizes: Sequence[int]) -> Score | None:
     return score
 
 
+def second_threshold(first: Fit, k: int, n: int) -> float:
+    """The chi^2 drop a second effect of k parameters must make on top of ``first``, net of its
+    prior penalty: the detection threshold DETECT_MIN_DCHI2 + k ln n plus chi^2's roughness at
+    the first's optimum (``first.roughness``, the rms of chi^2 about the smooth surface through
+    the first's fit): a drop that large comes from moving the first within its own error bar,
+    and a second fitted on top finds it as a lucky spot of the rough pair surface. Seed 2718's
+    leave-one-out case 3 (a 0.257 H coil inductance, named by its grammar cell): the cell alone
+    left 52.4 (roughness 68.5, at L 1.4 % below the truth, whose chi^2 is 26.0), and a
+    speed-squared drag on the weight fitted jointly on top lowered it by 35.2 against 29.4, held-out
+    gain 25.7: a confidently wrong second. True seconds on the development seeds dropped 48.9
+    (2468 case 2, roughness 17.7), 73.9 and 57.5 (4242 case 1, 20.1 and 13.5)."""
+    return DETECT_MIN_DCHI2 + k * math.log(max(n, 2)) + first.roughness
+
+
 def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int,
                   say: Callable[[str], None]) -> Second:
     """Look for a second effect on top of ``first`` (see the module doc)."""
@@ -183,10 +198,10 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
         f"{s.effect.id} {s.chi2_soft if s.rank is None else s.rank:.1f}" for s in ranked[:6]))
     fits = view.concurrently(lambda s: fitted(s, view), ranked[:SECOND_FIT])
     for f in fits:
-        say(f"second effect {f.effect.id} on {first.effect.id}: chi2 {first.chi2:.1f} -> {f.chi2:.1f}, prior "
-            f"penalty {f.prior:.1f}, held-out gain {f.held_out_gain:.1f}")
+        say(f"second effect {f.effect.id} on {first.effect.id}: chi2 {first.chi2:.1f} (roughness "
+            f"{first.roughness:.1f}) -> {f.chi2:.1f}, prior penalty {f.prior:.1f}, held-out gain {f.held_out_gain:.1f}")
     fit = min(fits, key=lambda f: penalised(f, n))
-    drop, need = first.chi2 - fit.chi2 - fit.prior, DETECT_MIN_DCHI2 + fit.k * math.log(max(n, 2))
+    drop, need = first.chi2 - fit.chi2 - fit.prior, second_threshold(first, fit.k, n)
     tried = [e.id for e in pool]
     if drop < need or not fit.held_out_gain >= HOLDOUT_MIN_GAIN:
         joint = jointly(ev, first, [f for f in fits if first.k == f.k == 1 and first.chi2 - f.chi2 - f.prior > 0],
@@ -196,7 +211,8 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     if drop < need:
         cost = f" once its prior penalty {fit.prior:.1f} is paid" if fit.prior > 0 else ""
         return Second(None, f"the best second candidate, {fit.effect.id}, lowers chi2 by only {drop:.1f}{cost} "
-                            f"(threshold {need:.1f})", tried)
+                            f"(threshold {need:.1f}, with chi2's roughness {first.roughness:.1f} at the first's "
+                            f"optimum)", tried)
     if not fit.held_out_gain >= HOLDOUT_MIN_GAIN:
         return Second(None, f"the best second candidate, {fit.effect.id}, is not confirmed on held-out "
                             f"recordings (gain {fit.held_out_gain:.1f} < {HOLDOUT_MIN_GAIN:g})", tried)

@@ -17,7 +17,7 @@ SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in it
 """An evaluator stand-in for best_pair: what it runs side by side, in turn."""
 
 
-def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
+def _search_second(monkeypatch, candidate: Fit, confirmed_fit, roughness: float = 0.0):
     view = types.SimpleNamespace(base=Params.nominal(), concurrently=SERIAL.concurrently, rows=[0], keys=[["a"]])
     ev = types.SimpleNamespace(rebased=lambda best: view, concurrently=SERIAL.concurrently)
     screens = [Screen(candidate.effect, np.zeros(1), {}, 0.0, 0.0, {})]
@@ -26,7 +26,7 @@ def _search_second(monkeypatch, candidate: Fit, confirmed_fit):
     monkeypatch.setattr(second_mod, "fit_effect", lambda effect, v, start: candidate)
     # fitted jointly, the pair fits as the held fit did (no valley between them)
     monkeypatch.setattr(second_mod, "joint_fit", lambda v, f1, f2: (f2, f2, f2.held_out_gain))
-    first = confirmed_fit("rotor_coulomb", 190.7, T_cgt_Nm=9e-7)
+    first = dataclasses.replace(confirmed_fit("rotor_coulomb", 190.7, T_cgt_Nm=9e-7), roughness=roughness)
     return second_mod.second_effect(ev, first, screens, ["rotor_coulomb"], N, lambda msg: None)
 
 
@@ -34,6 +34,16 @@ def test_a_plausible_second_that_validates_is_added(monkeypatch, confirmed_fit):
     cand = confirmed_fit("coil_resistance", 150.0, R_c_ohm=1.02 * Params.nominal().R_c_ohm)
     got = _search_second(monkeypatch, cand, confirmed_fit)
     assert got.fit is not None and got.fit.effect.id == "coil_resistance"
+
+
+def test_a_second_must_drop_chi2_by_more_than_the_firsts_roughness(monkeypatch, confirmed_fit):
+    """A drop of 40.5 (net of a 0.2 prior) passes the detection threshold 25 + ln 78 on top of a smooth first, not on
+    top of a first whose chi^2 varies by 30 about its smooth surface (seed 2718's leave-one-out
+    case 3: a spurious second lowered a rough first by 35.2, roughness 68.5)."""
+    cand = confirmed_fit("coil_resistance", 150.0, R_c_ohm=1.02 * Params.nominal().R_c_ohm)
+    assert _search_second(monkeypatch, cand, confirmed_fit, roughness=5.0).fit is not None
+    got = _search_second(monkeypatch, cand, confirmed_fit, roughness=30.0)
+    assert got.fit is None and "lowers chi2 by only 40.5" in got.reason and "roughness 30.0" in got.reason
 
 
 def test_an_implausible_second_pays_its_prior_penalty_out_of_its_chi2_drop(monkeypatch, confirmed_fit):
