@@ -99,11 +99,15 @@ def prior_z(model: Params, base: Params) -> dict[str, float]:
             if _applies(p, model) and getattr(model, p.name) != getattr(base, p.name)}
 
 
+def prior_sum(model: Params) -> float:
+    """-2 ln prior of ``model`` up to a constant: the sum of z^2 over the priors that apply to it."""
+    return sum(p.z(model) ** 2 for p in PRIORS if _applies(p, model))
+
+
 def prior_penalty(model: Params, base: Params) -> float:
-    """-2 ln prior of ``model`` relative to ``base``: sum of z^2 over the priors, minus the baseline's."""
-    def total(m: Params) -> float:
-        return sum(p.z(m) ** 2 for p in PRIORS if _applies(p, m))
-    return total(model) - total(base)
+    """-2 ln prior of ``model`` relative to ``base``: sum of z^2 over the priors, minus the baseline's
+    (never below -:func:`prior_sum` of ``base``)."""
+    return prior_sum(model) - prior_sum(base)
 
 
 def implausibility(model: Params, base: Params, min_z: float = 2.0) -> str:

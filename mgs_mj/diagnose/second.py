@@ -46,7 +46,7 @@ from mgs_mj.diagnose.fit import (
     select,
 )
 from mgs_mj.diagnose.pair import joint_fit
-from mgs_mj.diagnose.priors import prior_penalty
+from mgs_mj.diagnose.priors import prior_penalty, prior_sum
 from mgs_mj.diagnose.prune import Score
 
 SECOND_LOOK = 0.5
@@ -191,6 +191,12 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     pool, why_not = _second_pool(first, screens, excluded, n)
     if not pool:
         return Second(None, why_not, [])
+    most = first.chi2 + prior_sum(first.best.model.params)  # chi^2 >= 0; the prior can at most vanish
+    if most < second_threshold(first, 1, n):
+        return Second(None, f"none could be detected: on top of {first.effect.id} (chi2 {first.chi2:.1f}) a second "
+                            f"can lower chi2, net of its prior penalty, by at most {most:.1f}, less than the threshold "
+                            f"{second_threshold(first, 1, n):.1f} (with chi2's roughness {first.roughness:.1f} at the "
+                            f"first's optimum)", [])
     view = ev.rebased(first.best)
     ranked = screen([e.for_baseline(view.base) for e in pool], view,
                     projected(first, [len(k) for k in view.keys]), keep=SECOND_FIT)
@@ -269,18 +275,21 @@ def _swapped(ev: Evaluator, alt: Fit, second: Second) -> Second:
                        f"chi2 {a2.chi2:.1f}", second.tried, a2, prior_penalty(a2.best.model.params, ev.base))
 
 
-def _swap(ev: Evaluator, sel, first: Fit, second: Second, n: int,
-          say: Callable[[str], None]) -> tuple[Fit, Second, str]:
+def _swap(ev: Evaluator, sel, first: Fit, second: Second, n: int, say: Callable[[str], None],
+          done: frozenset[tuple[str, str]] = frozenset()) -> tuple[Fit, Second, str]:
     """Stepwise selection's swap step: with the second effect held, each of the best
     :data:`SWAP_TRY` other confirmed candidates (not at the second's place) takes the first's
     role, refitted on top of it; the pair with the lower penalised score (:func:`_total`) is
     kept. Forward selection fixes its first step: with weight dry friction and a stronger
     detent hidden, the detent *imbalance* fits best alone, and weight dry friction on top of
-    it leaves a pair that the true one beats by 50 in chi^2.
+    it leaves a pair that the true one beats by 50 in chi^2. A candidate whose own search
+    already put this second on top of it (``done``: (first id, second id) pairs of
+    :func:`best_pair`'s tries, whose scores were compared) is not swapped in again.
 
     Returns (first, second, why the swap was made or "")."""
     alts = [f for f in sel.ranked if f.effect.id in sel.confirmed and f is not first
             and f.effect.id != second.fit.effect.id and f.effect.place != second.fit.effect.place][:SWAP_TRY]
+    alts = [f for f in alts if (f.effect.id, second.fit.effect.id) not in done]
     best, why = (first, second), ""
     swaps = ev.concurrently(lambda alt: _swapped(ev, alt, second), alts)
     for alt, cand in zip(alts, swaps, strict=True):
@@ -321,7 +330,8 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
         why = (f"with a second effect on top, {pair} explains the data better than {w.effect.id}'s best pair: "
                f"penalised chi2 {_total(first, second, n):.1f} vs {_total(*tries[0], n):.1f}")
     if second.fit is not None:
-        first, second, swap_why = _swap(ev, sel, first, second, n, say)
+        done = frozenset((f.effect.id, s.fit.effect.id) for f, s in tries if s.fit is not None)
+        first, second, swap_why = _swap(ev, sel, first, second, n, say, done)
         why = swap_why or why
         first, second, rescue_why = from_second(ev, first, second, screens, n, say)
         why = rescue_why or why

@@ -44,6 +44,9 @@ def test_a_second_must_drop_chi2_by_more_than_the_firsts_roughness(monkeypatch, 
     assert _search_second(monkeypatch, cand, confirmed_fit, roughness=5.0).fit is not None
     got = _search_second(monkeypatch, cand, confirmed_fit, roughness=30.0)
     assert got.fit is None and "lowers chi2 by only 40.5" in got.reason and "roughness 30.0" in got.reason
+    # a first that leaves less than the threshold (190.7 < 25 + ln 78 + 170): nothing is screened (tried [])
+    got = _search_second(monkeypatch, cand, confirmed_fit, roughness=170.0)
+    assert got.fit is None and got.tried == [] and "at most 190.7" in got.reason
 
 
 def test_an_implausible_second_pays_its_prior_penalty_out_of_its_chi2_drop(monkeypatch, confirmed_fit):
@@ -108,6 +111,11 @@ def test_the_swap_step_replaces_a_stand_in_first_when_the_pair_fits_better(monke
     assert second.misfit(first) == (16.2, 25.0) and "detent_torque in place of detent_imbalance" in why
     monkeypatch.setattr(second_mod, "_swapped", lambda ev, alt, second: swapped(ev, alt, second, chi2=60.0))
     assert second_mod.best_pair(SERIAL, sel, [], N, lambda msg: None)[0] is imbalance
+    # a candidate whose own search already put this second on top of it is not swapped in again
+    tried.clear()
+    pair = second_mod.Second(coulomb, "ok", ["x"])
+    done = frozenset({("detent_torque", "weight_coulomb")})
+    assert second_mod._swap(SERIAL, sel, imbalance, pair, N, lambda msg: None, done)[0] is imbalance and tried == []
 
 
 def test_a_second_is_looked_for_above_half_the_features_not_only_beyond_the_noise_floor(confirmed_fit):
@@ -143,7 +151,7 @@ def test_every_confirmed_runner_up_at_another_place_starts_a_pair_search(monkeyp
         return second_mod.Second(deadband if first is coulomb else None, "", [])
 
     monkeypatch.setattr(second_mod, "second_effect", fake_second)
-    monkeypatch.setattr(second_mod, "_swap", lambda ev, sel, first, second, n, say: (first, second, ""))
+    monkeypatch.setattr(second_mod, "_swap", lambda ev, sel, first, second, *a: (first, second, ""))
     screens = [Screen(by_id(e), np.zeros(1), {}, 0.0, 0.0, {}) for e in ("deadband", "flux")]
     first, second, why = second_mod.best_pair(SERIAL, sel, screens, N, lambda msg: None)
     assert sorted(started) == ["ratchet_coulomb", "weight_coulomb", "weight_eccentricity"]
