@@ -114,15 +114,22 @@ def refit_first(ev: Evaluator, first: Fit, second: Fit) -> Fit | None:
     return refit if refit.chi2 < second.chi2 - 1.0 else None
 
 
+def beyond_true(chi2: float, prior: float, n: int) -> bool:
+    """Whether an explanation leaving ``chi2`` with prior penalty ``prior`` over n features misfits
+    more than the whole truth does once fitted: chi^2 + prior above SECOND_LOOK n (the
+    calibration of :func:`look_for_second`)."""
+    return chi2 + prior > SECOND_LOOK * n
+
+
 def look_for_second(first: Fit, n: int) -> bool:
     """Whether ``first`` leaves more misfit than a single effect that is the whole truth does
-    once fitted: chi^2 + prior penalty above SECOND_LOOK n. Calibrated on the development
+    once fitted (:func:`beyond_true`: chi^2 + prior penalty above SECOND_LOOK n). Calibrated on the development
     seeds' proof cases (docs/diagnosis.md, "Two effects at once"): a true single effect left
     at most 0.43 n (spring stiffness, seed 97), the paper's story 0.05-0.31 n once two-parameter
     fits walk their valley (:func:`.local.profile`), while the single effect named in each
     two-effect case that stopped there left 1.11-1.46 n. The noise floor n + 3 sqrt(2n), the
     gate before, is far looser: a stand-in single effect fits under it."""
-    return first.chi2 + first.prior > SECOND_LOOK * n
+    return beyond_true(first.chi2, first.prior, n)
 
 
 def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int) -> tuple[list, str]:
@@ -192,11 +199,11 @@ def second_effect(ev: Evaluator, first: Fit, screens: Sequence[Screen], excluded
     if not pool:
         return Second(None, why_not, [])
     most = first.chi2 + prior_sum(first.best.model.params)  # chi^2 >= 0; the prior can at most vanish
-    if most < second_threshold(first, 1, n):
+    least = second_threshold(first, 1, n)
+    if most < least:
         return Second(None, f"none could be detected: on top of {first.effect.id} (chi2 {first.chi2:.1f}) a second "
                             f"can lower chi2, net of its prior penalty, by at most {most:.1f}, less than the threshold "
-                            f"{second_threshold(first, 1, n):.1f} (with chi2's roughness {first.roughness:.1f} at the "
-                            f"first's optimum)", [])
+                            f"{least:.1f} (with chi2's roughness {first.roughness:.1f} at the first's optimum)", [])
     view = ev.rebased(first.best)
     ranked = screen([e.for_baseline(view.base) for e in pool], view,
                     projected(first, [len(k) for k in view.keys]), keep=SECOND_FIT)
@@ -307,7 +314,8 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
     """The first effect and the second on top of it: the winner's, or, when a runner-up that
     was detected and confirmed at another place makes a better pair (a lower penalised score,
     :func:`_total`), the runner-up's (every such runner-up is tried); then the swap step
-    (:func:`_swap`) and, when the pair still misfits more than a true explanation does, :func:`from_second`.
+    (:func:`_swap`) and, when the pair still misfits more than a true explanation does
+    (:func:`beyond_true`), :func:`from_second`.
     Forward selection from the winner alone can start from a stand-in: with viscous loss on
     the weight and a softer spring hidden, weight dry friction fits best alone, and nothing at
     another place completes it. A stand-in at the place of one hidden
@@ -350,13 +358,13 @@ def _alone(ev: Evaluator, found: Fit) -> Fit:
 
 def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Screen], n: int,
                 say: Callable[[str], None]) -> tuple[Fit, Second, str]:
-    """When the best pair leaves more misfit than a true explanation does once fitted (chi^2 +
-    prior penalty above SECOND_LOOK n, the calibration of :func:`look_for_second`), the search
-    once more with its second in the first's role: the second fitted alone (from its values in the pair), and when
-    it is detected and confirmed against the baseline, every candidate at another place screened
-    again on top of it (:func:`second_effect`); the new pair is kept when its penalised score
-    (:func:`_total`) is lower. The first screening ranks candidates by how much of the *whole*
-    mismatch each explains alone: with a 0.29 H coil inductance and a speed-squared rotor drag
+    """When the best pair leaves more misfit than a true explanation does once fitted
+    (:func:`beyond_true`), the search once more with its second in the first's role: the
+    second fitted alone (from its values in the pair), and when it is detected and confirmed
+    against the baseline, every candidate at another place screened again on top of it
+    (:func:`second_effect`); the new pair is kept when its penalised score (:func:`_total`) is
+    lower. The first screening ranks candidates by how much of the *whole* mismatch each
+    explains alone: with a 0.29 H coil inductance and a speed-squared rotor drag
     hidden (seed 5757, two-effect case 0) the inductance was never among the firsts fitted and
     was found only as the second of a detent imbalance, a pair leaving chi^2 553.9 over 79
     features; from the inductance alone the rotor drag on top fits to 64.7 (at b76a58b; with
@@ -365,7 +373,7 @@ def from_second(ev: Evaluator, first: Fit, second: Second, screens: Sequence[Scr
     effects, the pair's second, rotor dry friction, is not confirmed alone: no help there.
 
     Returns (first, second, why the pair was replaced or "")."""
-    if second.fit is None or sum(second.misfit(first)) <= SECOND_LOOK * n:
+    if second.fit is None or not beyond_true(*second.misfit(first), n):
         return first, second, ""
     alone = _alone(ev, second.fit)
     if select([alone], ev.base_eval.total()[0], n).winner is None:

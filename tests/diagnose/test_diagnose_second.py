@@ -37,9 +37,9 @@ def test_a_plausible_second_that_validates_is_added(monkeypatch, confirmed_fit):
 
 
 def test_a_second_must_drop_chi2_by_more_than_the_firsts_roughness(monkeypatch, confirmed_fit):
-    """A drop of 40.5 (net of a 0.2 prior) passes the detection threshold 25 + ln 78 on top of a smooth first, not on
-    top of a first whose chi^2 varies by 30 about its smooth surface (seed 2718's leave-one-out
-    case 3: a spurious second lowered a rough first by 35.2, roughness 68.5)."""
+    """A drop of 40.5 (net of a 0.2 prior) passes the detection threshold 25 + ln 78 on top of a
+    smooth first, not on top of a first whose chi^2 varies by 30 about its smooth surface (seed
+    2718's leave-one-out case 3: a spurious second lowered a rough first by 35.2, roughness 68.5)."""
     cand = confirmed_fit("coil_resistance", 150.0, R_c_ohm=1.02 * Params.nominal().R_c_ohm)
     assert _search_second(monkeypatch, cand, confirmed_fit, roughness=5.0).fit is not None
     got = _search_second(monkeypatch, cand, confirmed_fit, roughness=30.0)
