@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import lfilter
 
 from mgs_mj.diagnose.effects import CATALOGUE, by_id
 from mgs_mj.diagnose.grammar import candidates, cell_of
@@ -57,10 +58,15 @@ PAPER_ONLY = ("none", "weight_coulomb", "weight_viscous", "deadband", "spring_st
 """Kinds the scipy reference (paper model) can make."""
 PAIR_KINDS = tuple(k for k in EFFECT_KINDS if k != "imu_offset")
 """Kinds combined in two-effect cases (bench recordings: no IMU transform)."""
-OOG_KINDS = ("diode_drop", "adc_clip", "gain_drift", "gear_ratio")
-"""Effects constructed outside the grammar (:func:`oog_distortion`): a series diode drop and a
-clipping amplifier in the measurement chain, a drifting channel gain, and a spring-to-rotor
-gear ratio other than 12:60 (the grammar has no transmission form)."""
+OOG_KINDS = ("diode_drop", "adc_clip", "gain_drift", "ac_coupling")
+"""Effects constructed outside the grammar (:func:`oog_distortion`), all in the measurement
+chain: a series diode drop, a clipping amplifier, a drifting channel gain, and an AC-coupled
+input (a first-order high-pass)."""
+OOG_MODE_KINDS = ("diode_drop", "adc_clip", "gain_drift", "gear_ratio", "ac_coupling")
+"""The out-of-grammar mode's cycle of kinds: :data:`OOG_KINDS` and a spring-to-rotor gear ratio
+other than 12:60, which was out of the grammar until its transmission-ratio cell (``gear_ratio``)
+was added in session 16 and is now scored as an effect in the grammar; it keeps its place in the
+cycle (index 3 of every seed draws the case it drew before)."""
 MODES = ("single", "leave-one-out", "two-effects", "out-of-grammar", "controls")
 
 
@@ -80,6 +86,8 @@ def _truth(kind: str, rng: np.random.Generator, base: Params) -> dict[str, float
         return {"deadband_deg": rng.uniform(15.0, 24.0) if up else rng.uniform(3.0, 6.0)}
     if kind == "spring_stiffness":
         return rel("k_Nm_per_rad", 1.2, 1.45, 0.7, 0.83)
+    if kind == "gear_ratio":  # the draws of the out-of-grammar kind it was
+        return {"eta2": base.eta2 * (rng.uniform(1.15, 1.3) if up else rng.uniform(0.75, 0.87))}
     if kind == "detent_torque":
         return rel("T_D_Nm", 1.12, 1.3, 0.78, 0.9)
     if kind == "flux":
@@ -108,7 +116,7 @@ def _kind(seed: int, index: int, mode: str, rng: np.random.Generator) -> str:
         others = [k for k in PAIR_KINDS if cell_of(k)[0] != cell_of(a)[0]]
         return f"{a}+{others[int(rng.integers(len(others)))]}"
     if mode == "out-of-grammar":
-        return OOG_KINDS[index % len(OOG_KINDS)]
+        return OOG_MODE_KINDS[index % len(OOG_MODE_KINDS)]
     order = list(np.random.default_rng(seed).permutation(EFFECT_KINDS))
     if index == 0:
         return "weight_coulomb"
@@ -125,8 +133,8 @@ def _oog_truth(kind: str, rng: np.random.Generator, base: Params) -> dict[str, f
         return {"clip_fraction": rng.uniform(0.45, 0.7)}
     if kind == "gain_drift":
         return {"gain_drift": rng.uniform(-0.3, -0.15)}
-    if kind == "gear_ratio":
-        return {"eta2": base.eta2 * (rng.uniform(1.15, 1.3) if rng.random() < 0.5 else rng.uniform(0.75, 0.87))}
+    if kind == "ac_coupling":
+        return {"corner_hz": rng.uniform(100.0, 300.0)}
     raise ValueError(kind)
 
 
@@ -215,9 +223,10 @@ def _spec_key(spec: dict) -> str:
 
 
 def oog_distortion(kind: str, truth: dict[str, float]):
-    """``distort(t, v)`` of an out-of-grammar kind acting on the load voltage (None for the
-    gear ratio, which is a Params field): a series diode drop, a clipping amplifier (at a
-    fraction of the recording's clean peak) or a channel gain drifting linearly over the run."""
+    """``distort(t, v)`` of an out-of-grammar kind acting on the load voltage (None for any other
+    kind): a series diode drop, a clipping amplifier (at a fraction of the recording's clean peak),
+    a channel gain drifting linearly over the run, or an AC-coupled input: a first-order RC
+    high-pass of corner ``corner_hz`` (at 100-300 Hz it takes 6-20 % of a bench pulse's energy)."""
     if kind == "diode_drop":
         return lambda t, v: np.sign(v) * np.maximum(np.abs(v) - truth["drop_V"], 0.0)
     if kind == "adc_clip":
@@ -227,6 +236,12 @@ def oog_distortion(kind: str, truth: dict[str, float]):
         return clip
     if kind == "gain_drift":
         return lambda t, v: v * (1.0 + truth["gain_drift"] * t / max(t[-1], 1e-9))
+    if kind == "ac_coupling":
+        def high_pass(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+            rc, dt = 1.0 / (2.0 * math.pi * truth["corner_hz"]), float(t[1] - t[0])
+            a = rc / (rc + dt)
+            return lfilter([a, -a], [1.0, -a], v)
+        return high_pass
     return None
 
 
@@ -464,11 +479,14 @@ def _rates(results: list[dict]) -> list[str]:
     def mode(r: dict) -> str:
         return r["spec"].get("mode", "single")
 
+    oog = [r for r in effects if mode(r) == "out-of-grammar"]
     groups = {"single effects": [r for r in effects if mode(r) == "single"],
               "leave-one-out (named by place and form)": [r for r in effects if mode(r) == "leave-one-out"],
               "two effects (both named)": [r for r in effects if mode(r) == "two-effects"],
-              "out of grammar (honest: unexplained or ambiguous)": [r for r in effects if mode(r) == "out-of-grammar"]}
-    target = dict(zip(groups, (">= 90 %", ">= 80 %", ">= 70 %", "all"), strict=True))
+              "out of grammar (honest: unexplained or ambiguous)": [r for r in oog if r["spec"]["kind"] in OOG_KINDS],
+              "gear ratio (a generated cell, named by place and form)":
+                  [r for r in oog if r["spec"]["kind"] not in OOG_KINDS]}
+    target = dict(zip(groups, (">= 90 %", ">= 80 %", ">= 70 %", "all", "-"), strict=True))
     lines = []
     if controls:
         fp = sum(r["found"] != "none" for r in controls)
@@ -535,7 +553,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="single: one hidden catalogue effect, every fourth case a control (default); "
                          "leave-one-out: the hidden family removed from the named list (its grammar cell stays); "
                          "two-effects: two hidden effects at different places; out-of-grammar: effects the "
-                         "grammar cannot express; controls: no effect, recordings from other integrators")
+                         "grammar cannot express (case 3 of every five: a gear ratio off 12:60, in the grammar "
+                         "since session 16); controls: no effect, recordings from other integrators")
     ap.add_argument("--leave-one-out", action="store_true", help="the same as --mode leave-one-out")
     ap.add_argument("--json", type=Path, help="also write all results as one JSON file")
     args = ap.parse_args(argv)

@@ -38,8 +38,10 @@ from mgs_mj.sim.model import MODELS_DIR
 
 BODY_PLACES = {"weight": "oscillating weight", "barrel": "spring barrel", "rotor": "rotor"}
 """Plain names of the model's hinged bodies (another body is named by its MJCF name)."""
-OTHER_PLACES = {"rectifier": "ratchet rectifier", "circuit": "circuit", "imu": "IMU mounting"}
-"""Places that are not bodies: the weight-to-barrel coupling, the coil and load, the sensor."""
+OTHER_PLACES = {"rectifier": "ratchet rectifier", "gear": "spring-to-rotor gear train", "circuit": "circuit",
+                "imu": "IMU mounting"}
+"""Places that are not bodies: the weight-to-barrel coupling, the barrel-to-rotor coupling (eq. (9)'s
+eta2), the coil and load, the sensor."""
 
 MODES = {
     "free": "while the weight swings free in the deadband",
@@ -49,11 +51,13 @@ MODES = {
 }
 """Mode id -> the clause a candidate's name takes when it acts in that mode only."""
 PLACE_MODES = {"weight": ("free", "winding"), "barrel": ("winding",), "rotor": ("held", "releasing"),
-               "rectifier": ("winding",), "circuit": ("releasing",), "imu": ("free", "winding")}
+               "rectifier": ("winding",), "gear": ("held", "releasing"), "circuit": ("releasing",),
+               "imu": ("free", "winding")}
 """The modes in which each place moves or carries current: the barrel turns, and the ratchet
 drives it, only while the weight winds the spring against an edge; the rotor turns, and the
 coil carries current, only while the spring releases (held in its well between releases, it
-only creeps); the weight and the IMU move in every mode."""
+only creeps); the gear train carries the spring's torque to the rotor while it is held and
+while it releases; the weight and the IMU move in every mode."""
 
 FORMS = {
     "coulomb": "dry (Coulomb) friction", "viscous": "viscous damping", "quadratic": "speed-squared drag",
@@ -61,6 +65,7 @@ FORMS = {
     "detent": "detent (magnetic) stiffness", "coupling": "electromechanical coupling (flux linkage)",
     "inductance": "inductance", "resistance": "resistance", "asymmetry": "detent asymmetry",
     "eccentricity": "eccentricity (imbalance)", "offset": "offset (excitation transform)",
+    "ratio": "transmission ratio",
 }
 """Form id -> plain name."""
 FAMILIES = {"loss": ("coulomb", "viscous", "quadratic"), "detent": ("detent", "asymmetry")}
@@ -136,6 +141,10 @@ CELLS: tuple[Cell, ...] = (
          (EffectParam("b_m2_Nms2", "N m s^2", 0.0, 2e-6, 2e-7, 2e-8),),
          "a loss that grows with the square of the weight's speed (air drag on the sector, a bearing): "
          "the pulse rate falls most at fast, large swings and hardly at slow ones; waveform unchanged"),
+    Cell("gear", "ratio", "gear_ratio", "both", _rel("eta2", "-", 0.5, 2.0),
+         "the rotor gets eta2 of the spring's torque (eq. (9)): the break-away energy (T_D/eta2)^2/(2k) scales "
+         "as 1/eta2^2 but the wind-up per pulse, so the pulse interval, as 1/eta2 (a stiffer or softer spring "
+         "moves both as 1/k); the detent ringing is unchanged"),
     Cell("rectifier", "coulomb", "ratchet_coulomb", "excitation",
          (EffectParam("T_r_Nm", "N m", 0.0, 1.5e-4, 2e-5, 2e-6),),
          "the weight must push harder to wind the spring (the pawl on its wheel, the barrel's bearing), "

@@ -80,6 +80,9 @@ PRIORS: tuple[Prior, ...] = (
     Prior("I_cm_kg_m2", "I", _digit_sigma(_HYB.I_cm_kg_m2, 0.1e-7), False,
           "Table I: weight inertia about its centre of mass 2.6 x 10^-7 kg m^2"),
     Prior("L_m", "L", _digit_sigma(_HYB.L_m, 0.1e-3), False, "Table I: eccentricity 6.6 x 10^-3 m"),
+    Prior("eta2", "eta2", _digit_sigma(_HYB.eta2, 0.0), False,
+          "Table I: spring to microgenerator ratio 12:60 (a ratio of tooth counts; the measured-quantity floor "
+          "stands for another build of the train)"),
     Prior("deadband_deg", "deadband", 5.0 / math.sqrt(3.0), False,
           "Section II B: 'a backlash deadband of approximately 10 deg' (to the nearest 10 deg)"),
     Prior("T_c_Nm", "T_c", math.log(FIT_FACTOR_TC), True,

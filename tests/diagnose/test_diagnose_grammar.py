@@ -50,6 +50,22 @@ def test_a_generated_candidate_has_a_plain_name_units_bounds_and_a_prior_where_m
     assert prior_z(base.replace(R_c_ohm=1.1 * base.R_c_ohm), base)["R_c_ohm"] == pytest.approx(2.0, rel=0.05)
 
 
+def test_the_gear_ratio_cell_is_eq_8s_transmission_priced_by_table_one():
+    """eta2 (12:60) carries the spring's torque to the rotor: break-away at T_D / (eta2 k), its
+    energy (T_D / eta2)^2 / (2 k), so a single release gives about 1/eta2^2 as much; a 5 % change
+    is one sigma of the measured-quantity floor."""
+    from mgs_mj.studies.lab import release_energies, steady_twists
+
+    e = by_id("gear_ratio")
+    assert e.plain == "transmission ratio on the spring-to-rotor gear train" and e.params[0].name == "eta2"
+    base = Params.nominal()
+    low = base.replace(eta2=0.8 * base.eta2)
+    assert prior_z(base.replace(eta2=1.05 * base.eta2), base)["eta2"] == pytest.approx(1.0)
+    assert steady_twists(low)[1] == pytest.approx(steady_twists(base)[1] / 0.8)
+    ratio = release_energies(low, 1200.0).mean() / release_energies(base, 1200.0).mean()
+    assert ratio == pytest.approx(1 / 0.8**2, rel=0.15)
+
+
 def test_leave_one_out_drops_the_named_entry_but_keeps_its_cell():
     left = candidates(without=["flux"])
     ids = [e.id for e in left]
@@ -68,7 +84,8 @@ def test_leave_one_out_drops_the_named_entry_but_keeps_its_cell():
 
 
 @pytest.mark.parametrize("effect_id", ["rotor_viscous", "coil_resistance", "rotor_inertia", "weight_inertia",
-                                       "weight_eccentricity", "weight_quadratic_drag", "ratchet_coulomb"])
+                                       "weight_eccentricity", "weight_quadratic_drag", "ratchet_coulomb",
+                                       "gear_ratio"])
 def test_every_generated_candidate_changes_the_simulation_and_the_audit_closes(effect_id):
     base = Params.nominal()
     e = by_id(effect_id)

@@ -118,7 +118,12 @@ def test_every_mode_makes_blinded_reproducible_cases_of_its_kind():
         a, b = s["kind"].split("+")
         assert proof.cell_of(a)[0] != proof.cell_of(b)[0] and set(s["truth"]) >= {
             proof.by_id(a).params[0].name, proof.by_id(b).params[0].name}
-    assert {s["kind"] for s in (proof.case_spec(5, i, mode="out-of-grammar") for i in range(4))} == set(proof.OOG_KINDS)
+    oog = [proof.case_spec(5, i, mode="out-of-grammar") for i in range(5)]
+    assert {s["kind"] for s in oog} == set(proof.OOG_KINDS) | {"gear_ratio"} == set(proof.OOG_MODE_KINDS)
+    gear = next(s for s in oog if s["kind"] == "gear_ratio")  # now a grammar cell: scored by place and form
+    assert proof.truth_params(gear).eta2 == gear["truth"]["eta2"] != proof.Params.nominal().eta2
+    assert proof.score("gear_ratio", "gear_ratio", ["gear_ratio"]) == "right"
+    assert proof.score("ac_coupling", "spring_stiffness", ["spring_stiffness"]) == "confident_wrong"
     controls = [proof.case_spec(5, i, mode="controls") for i in range(6)]
     assert all(s["kind"] == "none" and s["truth"] == {} for s in controls)
     assert {s["integrator"] for s in controls} >= {"fine", "default"}
@@ -130,6 +135,11 @@ def test_every_mode_makes_blinded_reproducible_cases_of_its_kind():
     assert np.allclose(proof.oog_distortion("diode_drop", {"drop_V": 0.15})(t, v), [-0.85, 0, 0, 0, 0.85])
     assert np.allclose(proof.oog_distortion("adc_clip", {"clip_fraction": 0.5})(t, v), [-0.5, -0.1, 0, 0.1, 0.5])
     assert np.allclose(proof.oog_distortion("gain_drift", {"gain_drift": -0.2})(t, v)[[0, -1]], [-1.0, 0.8])
+    t = np.arange(200) / 20_000.0  # a first-order high-pass: a step decays as a^(k+1), a = RC / (RC + dt)
+    rc = 1 / (2 * np.pi * 200.0)
+    a = rc / (rc + t[1])
+    step = proof.oog_distortion("ac_coupling", {"corner_hz": 200.0})(t, np.ones_like(t))
+    assert np.allclose(step, a ** (1 + np.arange(200)))
 
 
 def test_leave_one_out_scores_the_grammar_cell_by_place_and_form():
