@@ -3,28 +3,65 @@
 For synthetic jogging subject 0 (wrist, 550 ohm, 60 s; the run `mgs-mj bench-speed` times) the
 rigid step is halved down to 1/16 of the default; for subjects 1-3 the default is compared with
 the 4x finer step (rigid step and rotor sub-step both divided by 4, as the benchmark does).
+With ``--where``, subject 0's jumps at the default step and at the 4x finer step are matched by
+start time (within JUMP_MATCH_S) and the stretches where the two sequences part are printed.
 
-    python experiments/jog_step_check.py [--seconds 60] [--subjects 3]
+    python experiments/jog_step_check.py [--seconds 60] [--subjects 3] [--where]
 """
 
 from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from mgs_mj.motion.human import treadmill
 from mgs_mj.params import Params
 from mgs_mj.sim.simulate import default_timestep, run
 
 LOAD_OHM = 550.0
+JUMP_MATCH_S = 0.05
+"""Two jumps whose start times differ by less than this [s] are the same jump in both runs."""
+
+
+def unmatched(a: np.ndarray, b: np.ndarray) -> list[tuple[str, float]]:
+    """Start times [s] of the jumps of two runs (sorted) that have no partner in the other run
+    within JUMP_MATCH_S, as ("default" or "finer", time), in time order."""
+    out, i, j = [], 0, 0
+    while i < len(a) or j < len(b):
+        if i < len(a) and j < len(b) and abs(a[i] - b[j]) < JUMP_MATCH_S:
+            i, j = i + 1, j + 1
+        elif j >= len(b) or (i < len(a) and a[i] < b[j]):
+            out.append(("default", float(a[i])))
+            i += 1
+        else:
+            out.append(("finer", float(b[j])))
+            j += 1
+    return out
+
+
+def where(table, params: Params, seconds: float) -> None:
+    """Print where subject 0's jumps at the default step and at the 4x finer step part."""
+    a = run(table, params, LOAD_OHM, seconds)
+    b = run(table, params, LOAD_OHM, seconds, timestep=a.timestep / 4, rotor_substep=a.rotor_substep / 4)
+    odd = unmatched(a.jumps.start_s, b.jumps.start_s)
+    print(f"subject 0: {a.n_jumps} jumps at the default step, {b.n_jumps} at the 4x finer step; "
+          f"{len(odd)} without a partner within {JUMP_MATCH_S:g} s:")
+    for who, t in odd:
+        print(f"  {who:>7s} only: {t:.3f} s")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated time per run [s] (60)")
     ap.add_argument("--subjects", type=int, default=3, help="further subjects compared with the 4x finer step (3)")
+    ap.add_argument("--where", action="store_true", help="only: where subject 0's jump sequences part")
     args = ap.parse_args()
     params = Params.nominal()
     _, table = treadmill("jog", 0, "wrist", duration_s=args.seconds)
+    if args.where:
+        where(table, params, args.seconds)
+        return 0
     dt = default_timestep(table)
     print(f"subject 0, jogging, wrist, {LOAD_OHM:g} ohm, {args.seconds:g} s; default rigid step {dt:g} s")
     for k in range(5):
