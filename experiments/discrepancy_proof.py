@@ -40,8 +40,8 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import lfilter
 
-from mgs_mj.diagnose.effects import CATALOGUE, by_id
-from mgs_mj.diagnose.grammar import candidates, cell_of
+from mgs_mj.diagnose.effects import CATALOGUE
+from mgs_mj.diagnose.grammar import by_id, candidates, cell_of
 from mgs_mj.io.atomic import atomic_write_text
 from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params

@@ -122,7 +122,7 @@ def test_every_mode_makes_blinded_reproducible_cases_of_its_kind():
     assert {s["kind"] for s in oog} == set(proof.OOG_KINDS) | {"gear_ratio"} == set(proof.OOG_MODE_KINDS)
     gear = next(s for s in oog if s["kind"] == "gear_ratio")  # now a grammar cell: scored by place and form
     assert proof.truth_params(gear).eta2 == gear["truth"]["eta2"] != proof.Params.nominal().eta2
-    assert proof.score("gear_ratio", "gear_ratio", ["gear_ratio"]) == "right"
+    assert proof.score("gear_ratio", "gear_ratio", ["gear_ratio"]) == "right" and proof._primary("gear_ratio") == "eta2"
     assert proof.score("ac_coupling", "spring_stiffness", ["spring_stiffness"]) == "confident_wrong"
     controls = [proof.case_spec(5, i, mode="controls") for i in range(6)]
     assert all(s["kind"] == "none" and s["truth"] == {} for s in controls)
