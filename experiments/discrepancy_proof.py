@@ -58,15 +58,16 @@ PAPER_ONLY = ("none", "weight_coulomb", "weight_viscous", "deadband", "spring_st
 """Kinds the scipy reference (paper model) can make."""
 PAIR_KINDS = tuple(k for k in EFFECT_KINDS if k != "imu_offset")
 """Kinds combined in two-effect cases (bench recordings: no IMU transform)."""
-OOG_KINDS = ("diode_drop", "adc_clip", "gain_drift", "ac_coupling")
-"""Effects constructed outside the grammar (:func:`oog_distortion`), all in the measurement
-chain: a series diode drop, a clipping amplifier, a drifting channel gain, and an AC-coupled
-input (a first-order high-pass)."""
 OOG_MODE_KINDS = ("diode_drop", "adc_clip", "gain_drift", "gear_ratio", "ac_coupling")
-"""The out-of-grammar mode's cycle of kinds: :data:`OOG_KINDS` and a spring-to-rotor gear ratio
+"""The out-of-grammar mode's cycle of kinds: effects constructed outside the grammar
+(:func:`oog_distortion`), all in the measurement chain (a series diode drop, a clipping
+amplifier, a drifting channel gain, an AC-coupled input), and a spring-to-rotor gear ratio
 other than 12:60, which was out of the grammar until its transmission-ratio cell (``gear_ratio``)
 was added in session 16 and is now scored as an effect in the grammar; it keeps its place in the
 cycle (index 3 of every seed draws the case it drew before)."""
+OOG_KINDS = tuple(k for k in OOG_MODE_KINDS if k not in {e.id for e in candidates()})
+"""The kinds of the cycle that no candidate of the grammar realises: scored honest only as
+"unexplained" or an ambiguity."""
 MODES = ("single", "leave-one-out", "two-effects", "out-of-grammar", "controls")
 
 
@@ -87,7 +88,7 @@ def _truth(kind: str, rng: np.random.Generator, base: Params) -> dict[str, float
     if kind == "spring_stiffness":
         return rel("k_Nm_per_rad", 1.2, 1.45, 0.7, 0.83)
     if kind == "gear_ratio":  # the draws of the out-of-grammar kind it was
-        return {"eta2": base.eta2 * (rng.uniform(1.15, 1.3) if up else rng.uniform(0.75, 0.87))}
+        return rel("eta2", 1.15, 1.3, 0.75, 0.87)
     if kind == "detent_torque":
         return rel("T_D_Nm", 1.12, 1.3, 0.78, 0.9)
     if kind == "flux":
@@ -226,7 +227,8 @@ def oog_distortion(kind: str, truth: dict[str, float]):
     """``distort(t, v)`` of an out-of-grammar kind acting on the load voltage (None for any other
     kind): a series diode drop, a clipping amplifier (at a fraction of the recording's clean peak),
     a channel gain drifting linearly over the run, or an AC-coupled input: a first-order RC
-    high-pass of corner ``corner_hz`` (at 100-300 Hz it takes 6-20 % of a bench pulse's energy)."""
+    high-pass of corner ``corner_hz`` (at 100 Hz it takes 5-10 % of a bench run's load energy,
+    at 300 Hz 20-40 %: tests/diagnose/test_discrepancy_proof.py)."""
     if kind == "diode_drop":
         return lambda t, v: np.sign(v) * np.maximum(np.abs(v) - truth["drop_V"], 0.0)
     if kind == "adc_clip":

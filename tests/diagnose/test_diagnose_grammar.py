@@ -50,7 +50,7 @@ def test_a_generated_candidate_has_a_plain_name_units_bounds_and_a_prior_where_m
     assert prior_z(base.replace(R_c_ohm=1.1 * base.R_c_ohm), base)["R_c_ohm"] == pytest.approx(2.0, rel=0.05)
 
 
-def test_the_gear_ratio_cell_is_eq_8s_transmission_priced_by_table_one():
+def test_the_gear_ratio_cell_is_eq_9s_transmission_priced_by_table_one():
     """eta2 (12:60) carries the spring's torque to the rotor: break-away at T_D / (eta2 k), its
     energy (T_D / eta2)^2 / (2 k), so a single release gives about 1/eta2^2 as much; a 5 % change
     is one sigma of the measured-quantity floor."""
