@@ -142,6 +142,24 @@ def test_every_mode_makes_blinded_reproducible_cases_of_its_kind():
     assert np.allclose(step, a ** (1 + np.arange(200)))
 
 
+@pytest.mark.parametrize("freq_hz,amp_deg,load_ohm", [(1.25, 25.0, 1200.0), (2.0, 18.0, 550.0)])
+def test_the_ac_coupled_input_takes_a_clear_share_of_a_bench_runs_load_energy(freq_hz, amp_deg, load_ohm):
+    """The out-of-grammar AC coupling is sized to leave a clear signature: its corners' range,
+    100-300 Hz, takes 5-10 % and 20-40 % of a 10-s bench run's load energy (the pulses ring near
+    a kilohertz and decay through lower frequencies)."""
+    from mgs_mj.motion.excitation import BenchExcitation
+    from mgs_mj.params import Params
+    from mgs_mj.sim.simulate import run
+
+    proof = _proof()
+    v = run(BenchExcitation(freq_hz, amp_deg), Params.nominal(), load_ohm, 10.0, voltage_rate_hz=20_000.0,
+            trace_rate_hz=10.0).v_load
+    t = np.arange(v.size) / 20_000.0
+    lost = {fc: 1 - np.sum(proof.oog_distortion("ac_coupling", {"corner_hz": fc})(t, v) ** 2) / np.sum(v**2)
+            for fc in (100.0, 300.0)}
+    assert 0.05 < lost[100.0] < 0.10 and 0.20 < lost[300.0] < 0.40
+
+
 def test_leave_one_out_scores_the_grammar_cell_by_place_and_form():
     proof = _proof()
     assert proof.score("flux", "cell_circuit_coupling", ["cell_circuit_coupling"]) == "right"
