@@ -331,7 +331,7 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
                    if f is not w and f.effect.place != w.effect.place and f.effect.id in sel.confirmed]
     seconds = ev.concurrently(lambda fe: second_effect(ev, fe[0], screens, fe[1], n, say), firsts)
     tries = [(f, s) for (f, _), s in zip(firsts, seconds, strict=True)]
-    first, second = min(tries, key=lambda t: _total(*t, n))
+    first, second = _occam(tries, n, say)
     why = ""
     if first is not w:
         pair = f"{first.effect.id} + {second.fit.effect.id}" if second.fit else first.effect.id
@@ -344,6 +344,31 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
         first, second, rescue_why = from_second(ev, first, second, screens, n, say)
         why = rescue_why or why
     return first, second, why
+
+
+def _occam(tries: Sequence[tuple[Fit, Second]], n: int, say: Callable[[str], None]) -> tuple[Fit, Second]:
+    """Of :func:`best_pair`'s tries (the winner's first), the one with the lowest penalised score
+    (:func:`_total`), except that a pair from a runner-up replaces the winner *alone* only when it
+    lowers chi^2 plus prior penalty by the threshold a second effect on top of the winner must
+    pass (:func:`second_threshold`, the winner's roughness included): two effects are kept only
+    when the data demand them over the best single one, whichever way the pair was reached.
+    The test's coil inductance of 0.15 H (2 bench recordings, tests/diagnose): alone it fits to
+    chi^2 39.6 over 40 features (roughness 64.5); from the runner-up deadband, the inductance on
+    top and the deadband refitted reached ~25, a pair that a 4-uV change of the simulated voltage
+    (the rotor's ring-down steps) had made the answer, though the drop is a fifth of the threshold."""
+    (w, w_second), (first, second) = tries[0], min(tries, key=lambda t: _total(*t, n))
+    if first is w or second.fit is None or w_second.fit is not None:
+        return first, second
+    gain = sum(w_second.misfit(w)) - sum(second.misfit(first))
+    need = second_threshold(w, max(1, first.k + second.fit.k - w.k), n)
+    if gain >= need:
+        return first, second
+    pair = f"{first.effect.id} + {second.fit.effect.id}"
+    say(f"the pair {pair} lowers chi2 + prior penalty from {w.effect.id} alone by only {gain:.1f} "
+        f"(threshold {need:.1f})")
+    note = (f"; the best pair from a runner-up, {pair}, lowers chi2 + prior penalty from {w.effect.id} alone by only "
+            f"{gain:.1f} (threshold {need:.1f}, with chi2's roughness {w.roughness:.1f} at {w.effect.id}'s optimum)")
+    return w, dataclasses.replace(w_second, reason=(w_second.reason or "none needed") + note)
 
 
 def _alone(ev: Evaluator, found: Fit) -> Fit:

@@ -239,3 +239,24 @@ def test_the_projected_score_over_some_recordings_bounds_it_over_all(confirmed_f
     assert 0 < a < whole and 0 < b < whole and a + b <= whole + 1e-9
     xa = np.linalg.lstsq(J[:25], r[:25], rcond=None)[0]
     assert a == pytest.approx(float(np.sum((r[:25] - J[:25] @ xa) ** 2)))
+
+
+@pytest.mark.parametrize("pair_chi2, kept", [(25.0, "alone"), (3.0, "pair")])
+def test_a_runner_ups_pair_replaces_the_winner_alone_only_past_the_second_effect_threshold(confirmed_fit, pair_chi2,
+                                                                                             kept):
+    """The winner alone (chi^2 60, roughness 20) against a pair reached from a runner-up: the
+    pair's penalised score is lower in both cases, but it must also lower chi^2 + prior penalty
+    by 25 + ln 78 + 20 = 49.4 to replace the single effect (35 does not, 57 does)."""
+    w = dataclasses.replace(confirmed_fit("coil_inductance", 60.0, L_coil_H=0.15), roughness=20.0)
+    alone = second_mod.Second(None, "", [])
+    wide = 1.02 * Params.nominal().deadband_deg
+    runner = confirmed_fit("deadband", 300.0, deadband_deg=wide)
+    on_top = confirmed_fit("coil_inductance", pair_chi2, L_coil_H=0.15, deadband_deg=wide)
+    pair = second_mod.Second(dataclasses.replace(on_top, prior=0.0), "added", [])
+    assert second_mod._total(runner, pair, N) < second_mod._total(w, alone, N)
+    said = []
+    first, second = second_mod._occam([(w, alone), (runner, pair)], N, said.append)
+    if kept == "alone":
+        assert first is w and second.fit is None and "threshold 49.4" in second.reason and said
+    else:
+        assert first is runner and second is pair and not said
