@@ -38,13 +38,24 @@ COULOMB_SMOOTH_RAD_S = 1.0
 
 @njit(cache=True)
 def detent_torque(alpha: float, T_D: float, p: float, asym: float = 0.0) -> float:
-    """Detent (cogging) torque on the rotor, eq. (11) [N m] (asym: well imbalance).
+    """Detent (cogging) torque on the rotor, eq. (11) [N m] (asym: well imbalance)."""
+    return detent_torque_sc(math.sin(p * alpha), math.cos(p * alpha), T_D, asym)
 
-    Without an imbalance the cosine is not evaluated: the same value bit for bit
-    (1 + 0 cos = 1), one transcendental call fewer in the rotor's inner loop."""
-    if asym == 0.0:
-        return -T_D * math.sin(2.0 * p * alpha)
-    return -T_D * (1.0 + asym * math.cos(p * alpha)) * math.sin(2.0 * p * alpha)
+
+@njit(cache=True)
+def detent_torque_sc(s: float, c: float, T_D: float, asym: float = 0.0) -> float:
+    """Eq. (11) from s = sin(p alpha) and c = cos(p alpha) [N m]: sin(2 p alpha) = 2 s c, so the
+    rotor's inner loop, which needs s for the EMF anyway, takes one sine-cosine pair per
+    evaluation instead of two sines (and a cosine with an imbalance)."""
+    return -T_D * (1.0 + asym * c) * (2.0 * s * c)
+
+
+@njit(cache=True)
+def detent_stiffness(alpha: float, T_D: float, p: float, asym: float = 0.0) -> float:
+    """-dT_d/dalpha of eq. (11) [N m/rad]: the detent well's stiffness (2 p T_D at a well's bottom)."""
+    s, c = math.sin(p * alpha), math.cos(p * alpha)
+    s2, c2 = 2.0 * s * c, c * c - s * s
+    return T_D * (2.0 * p * (1.0 + asym * c) * c2 - asym * p * s * s2)
 
 
 @njit(cache=True)
@@ -71,7 +82,8 @@ def rotor_derivs(alpha: float, alphad: float, i: float, beta: float, P):
     """
     p = P[P_POLES]
     tau_s = spring_torque(beta, alpha, P[P_K], P[P_ETA2])
-    kphi = p * P[P_PHI] * math.sin(p * alpha)
+    s, c = math.sin(p * alpha), math.cos(p * alpha)
+    kphi = p * P[P_PHI] * s
     r_tot = P[P_RC] + P[P_RL]
     didt = 0.0
     if P[P_LC] > 0.0:
@@ -84,7 +96,7 @@ def rotor_derivs(alpha: float, alphad: float, i: float, beta: float, P):
         drag += P[P_BGT2] * alphad * abs(alphad)
     if P[P_TCGT] != 0.0:
         drag += P[P_TCGT] * math.tanh(alphad / COULOMB_SMOOTH_RAD_S)
-    t_d = detent_torque(alpha, P[P_TD], p, P[P_DASYM])
+    t_d = detent_torque_sc(s, c, P[P_TD], P[P_DASYM])
     acc = (P[P_ETA2] * tau_s + t_em + t_d - drag) / P[P_IGT]
     return acc, didt, P[P_RL] * i * i, P[P_RC] * i * i, drag * alphad, tau_s, i
 

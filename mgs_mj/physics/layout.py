@@ -111,6 +111,8 @@ JUMP_QUIET_S = 0.010         # ... for this long ends a jump [s]
 EXTENDED_WIND_FRACTION = 0.5  # spring rewound during a jump > this x its break-away energy: extended
 QUIET_ROTOR_RAD_S = 20.0     # below this, outside a jump, the rotor takes sub-steps of at most ...
 QUIET_SUBSTEP_S = 5e-4       # ... this [s]: the ~266 Hz detent well still 7 sub-steps a period
+RINGDOWN_SUBSTEP_S = 1.25e-4  # ... and in a jump's ring-down below that speed amplitude, this [s] (30 a period:
+#                             RK4 then loses ~1e-6 of the swing's energy a sub-step, unbooked; at 5e-4 s, 5e-3)
 
 
 def pack_params(params: Params, load_ohm: float, rotor_substep_s: float,

@@ -20,7 +20,9 @@ of dt; :func:`mechanism_step` then
 Outside a jump, with the rotor below QUIET_ROTOR_RAD_S, it takes RK4 steps of at most
 QUIET_SUBSTEP_S (one per rigid step up to 5e-4 s): the rotor then only creeps in its
 detent well (the well's ~266 Hz is still 7 steps a period), and a break-away starts
-slowly enough that the next rigid step is already fine. A coil inductance or a rotor dry friction (whose smoothed
+slowly enough that the next rigid step is already fine. In a jump's ring-down, once the
+rotor's swing in its well is that slow, it takes steps of RINGDOWN_SUBSTEP_S
+(:func:`rotor_substep_cap`). A coil inductance or a rotor dry friction (whose smoothed
 law is a stiff damper at rest) asks for more steps: h stays within their time constants.
 
 :func:`weight_band` gives the torque law the weight must see during the next step.
@@ -30,7 +32,13 @@ import math
 
 from numba import njit
 
-from mgs_mj.physics.generator import COULOMB_SMOOTH_RAD_S, load_voltage, rotor_rk4
+from mgs_mj.physics.generator import (
+    COULOMB_SMOOTH_RAD_S,
+    detent_stiffness,
+    detent_torque,
+    load_voltage,
+    rotor_rk4,
+)
 from mgs_mj.physics.jumps import update_jump
 from mgs_mj.physics.layout import (
     FAIL_NONFINITE,
@@ -39,6 +47,7 @@ from mgs_mj.physics.layout import (
     P_BGT,
     P_BM,
     P_BM2,
+    P_DASYM,
     P_DB,
     P_ETA1,
     P_ETA2,
@@ -46,14 +55,17 @@ from mgs_mj.physics.layout import (
     P_IGT,
     P_K,
     P_LC,
+    P_POLES,
     P_RC,
     P_RL,
     P_TC,
     P_TCGT,
+    P_TD,
     P_TR,
     P_VDT,
     QUIET_ROTOR_RAD_S,
     QUIET_SUBSTEP_S,
+    RINGDOWN_SUBSTEP_S,
     S_ALPHA,
     S_ALPHAD,
     S_BETA,
@@ -101,6 +113,33 @@ def weight_band(S, P):
 
 
 @njit(cache=True)
+def rotor_substep_cap(S, P) -> float:
+    """The largest rotor sub-step [s] over the next rigid step: QUIET_SUBSTEP_S outside a jump
+    with the rotor slower than QUIET_ROTOR_RAD_S, RINGDOWN_SUBSTEP_S inside one while it swings in
+    its well with too little energy to pass that speed anywhere, else the run's P[P_H].
+
+    The swing's energy is the kinetic energy plus the potential above the bottom of the well
+    as the spring tilts it, F^2 / (2 K) for the net conservative torque F = eta2 tau_s + T_d
+    (eqs. (9), (11)) and the well's stiffness K = -dF/dalpha (a harmonic well's energy above its
+    minimum); its speed amplitude is sqrt(alphad^2 + F^2 / (I_gt K)). The test lets a jump's
+    ring-down (about 40 % of the time a jump is open on the bench run) take the quiet steps,
+    while a swing passing a turning point (slow there, hundreds of rad/s at the bottom) or a
+    rotor on a well's flank (K <= 0) keeps the fine ones.
+    """
+    alphad = S[S_ALPHAD]
+    if abs(alphad) >= QUIET_ROTOR_RAD_S:
+        return P[P_H]
+    if S[S_INJ] == 0.0:
+        return QUIET_SUBSTEP_S
+    p, T_D, asym, alpha, eta2 = P[P_POLES], P[P_TD], P[P_DASYM], S[S_ALPHA], P[P_ETA2]
+    force = eta2 * spring_torque(S[S_BETA], alpha, P[P_K], eta2) + detent_torque(alpha, T_D, p, asym)
+    stiffness = detent_stiffness(alpha, T_D, p, asym) + eta2 * eta2 * P[P_K]
+    if stiffness <= 0.0 or alphad * alphad + force * force / (P[P_IGT] * stiffness) >= QUIET_ROTOR_RAD_S ** 2:
+        return P[P_H]
+    return max(P[P_H], RINGDOWN_SUBSTEP_S)
+
+
+@njit(cache=True)
 def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt: float,
                    vlog, jlog) -> None:
     """Advance the mechanism state S over one rigid-body step of dt [s].
@@ -132,8 +171,7 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
     S[S_ERF] += ratchet_friction_loss(S[S_EDGE], edge, dbeta, P[P_ETA1], P[P_TR])
     S[S_C], S[S_EDGE] = c, edge
 
-    quiet = S[S_INJ] == 0.0 and abs(S[S_ALPHAD]) < QUIET_ROTOR_RAD_S
-    n = max(1, int(math.ceil(dt / (QUIET_SUBSTEP_S if quiet else P[P_H]) - 1e-9)))
+    n = max(1, int(math.ceil(dt / rotor_substep_cap(S, P) - 1e-9)))
     if P[P_LC] > 0.0:  # keep RK4 inside the coil's L/R time constant
         n = max(n, int(math.ceil(dt * (P[P_RC] + P[P_RL]) / P[P_LC] - 1e-9)))
     # ... and inside the rotor drag's time constant: near rest the smoothed Coulomb drag is a

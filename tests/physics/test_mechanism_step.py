@@ -7,7 +7,7 @@ import pytest
 
 from mgs_mj.params import Params
 from mgs_mj.physics import layout
-from mgs_mj.physics.step import mechanism_step, weight_band
+from mgs_mj.physics.step import mechanism_step, rotor_substep_cap, weight_band
 
 
 def _wind(load_ohm, rate=0.5, t_end=20.0, dt=5e-4):
@@ -77,3 +77,34 @@ def test_weight_speed_squared_drag_rides_on_the_band_and_is_booked_as_its_own_lo
     assert S[layout.S_EWQ] == pytest.approx(c * 64.0 * -dmean)
     assert S[layout.S_WRAT] == pytest.approx(1e-5 * dmean - P[layout.P_TC] * abs(dmean))
     assert weight_band(S, P)[0] == pytest.approx(c * 81.0)  # the new rate is the next step's
+
+
+def _ringing(alpha, alphad, beta=None, h=5e-5):
+    """A state inside a jump with the rotor at (alpha, alphad) and the spring end at beta
+    (default: relaxed against the rotor), and the packed parameters at rotor sub-step h."""
+    P = layout.pack_params(Params.nominal(), 1200.0, h)
+    S = layout.initial_state(0.0)
+    S[layout.S_INJ], S[layout.S_ALPHA], S[layout.S_ALPHAD] = 1.0, alpha, alphad
+    S[layout.S_BETA] = P[layout.P_ETA2] * alpha if beta is None else beta
+    return S, P
+
+
+def test_the_rotor_sub_step_cap_lets_only_a_slow_swing_in_its_well_take_ring_down_steps():
+    """Outside a jump a slow rotor takes the quiet step; inside one only a swing whose speed
+    amplitude (kinetic plus the well's potential above its bottom, eqs. (9), (11)) stays below
+    QUIET_ROTOR_RAD_S takes the ring-down step, never finer than the run's own sub-step."""
+    S, P = _ringing(0.0, 10.0)
+    assert rotor_substep_cap(S, P) == layout.RINGDOWN_SUBSTEP_S  # 10 rad/s at the bottom of a well
+    S[layout.S_INJ] = 0.0
+    assert rotor_substep_cap(S, P) == layout.QUIET_SUBSTEP_S     # the same, outside a jump
+    S, P = _ringing(0.1, 5.0)  # slow, but at the turning point of a swing ~290 rad/s at the bottom
+    assert rotor_substep_cap(S, P) == P[layout.P_H]
+    S, P = _ringing(0.0, 30.0)
+    assert rotor_substep_cap(S, P) == P[layout.P_H]
+    # at rest where a wound spring holds the rotor up the flank of its well: nothing swings
+    a_eq, k, eta2 = 0.05, P[layout.P_K], P[layout.P_ETA2]
+    beta = eta2 * a_eq + P[layout.P_TD] * math.sin(2 * P[layout.P_POLES] * a_eq) / (eta2 * k)
+    S, P = _ringing(a_eq, 0.0, beta)
+    assert rotor_substep_cap(S, P) == layout.RINGDOWN_SUBSTEP_S
+    S, P = _ringing(0.0, 10.0, h=2e-4)
+    assert rotor_substep_cap(S, P) == 2e-4
