@@ -528,7 +528,12 @@ def summarise(results: list[dict]) -> str:
     times = [r["diagnose_s"] for r in results]
     cpu = [r["diagnose_cpu_s"] for r in results if "diagnose_cpu_s" in r]
     lines += ["", f"diagnose time per case: median {np.median(times):.0f} s, max {max(times):.0f} s "
-              f"(target: median <= 300 s for 4-6 recordings)"]
+              f"(targets: median <= 300 s for 4-6 recordings, issue 12; <= 60 s, issue 14)"]
+    modes = sorted({r["spec"].get("mode", "single") for r in results})
+    if len(modes) > 1:
+        lines.append("  by mode: " + ", ".join(
+            f"{m} median {np.median([r['diagnose_s'] for r in results if r['spec'].get('mode', 'single') == m]):.0f} s"
+            f" ({sum(r['spec'].get('mode', 'single') == m for r in results)})" for m in modes))
     if cpu:
         lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
                      f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
@@ -540,6 +545,23 @@ def summarise(results: list[dict]) -> str:
         lines.append(f"paper's story (viscous baseline, Coulomb data): found {r['found']}, "
                      f"T_c = {value:.3g} +- {se:.2g} N m (truth 7.5e-5)")
     return "\n".join(lines)
+
+
+def saved_results(paths: list[Path]) -> list[dict]:
+    """The case results saved under ``paths`` (JSON lists written by ``--json``, or result
+    directories searched for case-*.json), each case once (by seed, mode and index)."""
+    rows: dict[tuple, dict] = {}
+    for path in paths:
+        if path.is_dir():
+            found = [json.loads(p.read_text()) for p in sorted(path.rglob("case-*.json"))]
+        elif path.is_file():
+            found = json.loads(path.read_text())
+        else:
+            raise FileNotFoundError(f"{path}: no such file or directory")
+        for r in found if isinstance(found, list) else [found]:
+            s = r["spec"]
+            rows[(s["seed"], s.get("mode", "single"), s["index"])] = r
+    return [rows[k] for k in sorted(rows, key=str)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -559,7 +581,19 @@ def main(argv: list[str] | None = None) -> int:
                          "since session 16); controls: no effect, recordings from other integrators")
     ap.add_argument("--leave-one-out", action="store_true", help="the same as --mode leave-one-out")
     ap.add_argument("--json", type=Path, help="also write all results as one JSON file")
+    ap.add_argument("--summarise", nargs="+", type=Path, metavar="PATH",
+                    help="print the combined summary of saved results (--json files or result directories) and exit")
     args = ap.parse_args(argv)
+    if args.summarise:
+        try:
+            rows = saved_results(args.summarise)
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            ap.error(f"cannot read saved results: {exc}")
+        if not rows:
+            ap.error(f"no saved case results under {' '.join(map(str, args.summarise))}")
+        print(f"{len(rows)} saved cases (seeds {', '.join(sorted({str(r['spec']['seed']) for r in rows}))})\n")
+        print(summarise(rows))
+        return 0
     if args.cases < 1:
         ap.error("--cases must be >= 1")
     mode = "leave-one-out" if args.leave_one_out else args.mode

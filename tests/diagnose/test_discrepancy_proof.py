@@ -165,3 +165,22 @@ def test_leave_one_out_scores_the_grammar_cell_by_place_and_form():
     assert proof.score("flux", "cell_circuit_coupling", ["cell_circuit_coupling"]) == "right"
     assert proof.score("flux", "ambiguous", ["coil_inductance", "cell_circuit_coupling"]) == "honest"
     assert proof.score("flux", "coil_resistance", ["coil_resistance"]) == "confident_wrong"
+
+
+def test_saved_results_are_read_from_directories_and_json_lists_each_case_once(tmp_path):
+    """``--summarise``'s reader: case files under a result directory and a --json list, the same
+    case (seed, mode, index) counted once; a missing path is a one-line error, exit 2."""
+    proof = _proof()
+    rows = [{"spec": {"seed": 5, "mode": m, "index": i}, "found": "none"} for m in ("single", "controls")
+            for i in range(2)]
+    (tmp_path / "runs" / "short").mkdir(parents=True)
+    for r in rows[:3]:
+        s = r["spec"]
+        (tmp_path / "runs" / "short" / f"case-{s['seed']}-{s['index']:03d}-{s['mode']}.json").write_text(json.dumps(r))
+    (tmp_path / "all.json").write_text(json.dumps(rows[1:]))
+    got = proof.saved_results([tmp_path / "runs", tmp_path / "all.json"])
+    assert sorted((r["spec"]["mode"], r["spec"]["index"]) for r in got) == [
+        ("controls", 0), ("controls", 1), ("single", 0), ("single", 1)]
+    with pytest.raises(SystemExit) as exc:
+        proof.main(["--summarise", str(tmp_path / "missing")])
+    assert exc.value.code == 2
