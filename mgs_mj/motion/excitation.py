@@ -144,6 +144,11 @@ class ImuTable:
         """Housing rotation about z since the first sample, the integral of w_z [rad]."""
         return self._splines[3](np.asarray(t) + self.t_s[0])
 
+    def rate(self, t: np.ndarray | float) -> np.ndarray:
+        """Housing angular rate w_z at t (t from the first sample) [rad/s]: ``inertial(t)[2]``
+        without the other three splines."""
+        return self._splines[2](np.asarray(t) + self.t_s[0])
+
     def inertial(self, t: np.ndarray | float, rig: Params | None = None) -> tuple[np.ndarray, ...]:
         """(f_x, f_y, w_z, wd_z) at t (t from the first sample); the table is the
         housing's own motion, so the rig's geometry (``rig``) does not enter."""

@@ -304,7 +304,7 @@ class _Drive:
             fill_bench_excitation(out, self.rig)
             return out
         t = (k0 + np.arange(n)) * dt
-        wz = exc.inertial(t)[2]
+        wz = exc.rate(t)
         fx, fy, _, wdz = exc.inertial(t + 0.5 * dt)  # held over the step: its mid-step value
         yaw = exc.heading(t)
         c, s = np.cos(yaw), np.sin(yaw)

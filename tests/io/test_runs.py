@@ -13,6 +13,7 @@ from mgs_mj.io.reader import read_recording
 from mgs_mj.io.recording import RecordingError
 from mgs_mj.io.runs import load_run, simulated_imu, to_recording, write_run
 from mgs_mj.motion.excitation import BenchExcitation
+from mgs_mj.sim.coupling import TRACE_COLUMNS
 from mgs_mj.sim.simulate import run
 
 
@@ -28,7 +29,9 @@ def test_write_and_load_round_trip(tmp_path, short_run):
     assert summary["n_jumps"] == short_run.n_jumps
     assert rec.to_excitation() == short_run.excitation
     with np.load(out / "trace.npz") as z:
-        assert z["trace"].shape == short_run.trace.shape
+        np.testing.assert_array_equal(z["trace"], short_run.trace)
+        np.testing.assert_array_equal(z["jumps"], short_run.jumps)
+        assert list(z["columns"]) == list(TRACE_COLUMNS) and float(z["trace_rate_hz"]) == short_run.trace_rate_hz
 
 
 def test_simulated_imu_is_uniform_from_zero(short_run):

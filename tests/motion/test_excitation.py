@@ -45,6 +45,8 @@ def test_imu_spline_reproduces_samples_and_heading():
     np.testing.assert_allclose(fx, np.sin(t), atol=1e-12)
     np.testing.assert_allclose(wdz[20:-20], -3 * np.sin(3 * t[20:-20]), atol=1e-3)
     np.testing.assert_allclose(e.heading(t), np.sin(3 * t) / 3, atol=1e-6)
+    np.testing.assert_array_equal(e.rate(t + 0.005), e.inertial(t + 0.005)[2])  # the spline between samples too
+    np.testing.assert_allclose(wz, np.cos(3 * t), atol=1e-12)
 
 
 def test_inertial_torque_restores_toward_rest():
