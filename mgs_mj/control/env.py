@@ -137,7 +137,8 @@ class Physics(mujoco.Physics):
     def _couple(self, params: Params, motor: StepperMotor, dt: float, rotor_substep: float) -> None:
         m, d = self.model.ptr, self.data.ptr
         self._rig = rig = Coupled(m, d, params, (mdl.ARM_JOINT,), load_ohm=RESET_LOAD_OHM, timestep=dt,
-                                  rotor_substep=rotor_substep, buffers=False, skip_stuck=False)
+                                  rotor_substep=rotor_substep, buffers=False, skip_stuck=False,
+                                  sensor_every=1)
         self._d, self._dt, self._S, self._P = d, dt, rig.S, rig.P
         self._params, self.motor = params, motor
         arm = rig.addr[mdl.ARM_JOINT]

@@ -7,12 +7,14 @@ code on numpy views of mjModel/mjData:
   torque the friction constraint put on it, and hand them to
   :func:`mgs_mj.physics.step.mechanism_step` (rectifier, spring, rotor sub-steps,
   jump log, voltage log, energy audit);
-* trace: every ``tr_every`` steps, one row of the decimated state;
 * pre-step (the step about to be taken): prescribe the drive joints (the arm
   pivot, or the IMU base's slides and yaw: position and velocity reset to the drive,
   acceleration by a feed-forward torque through a large armature), set the weight's
   ratchet band (bias torque in ``qfrc_applied`` and ``dof_frictionloss``), and move
-  the display joints of the spring barrel and the rotor.
+  the display joints of the spring barrel and the rotor;
+* trace: every ``tr_every`` steps, one row of the decimated state, its IMU columns the
+  housing's specific force and rate that the drive table prescribed over the step just
+  ended (what MuJoCo's accelerometer and gyro read there, to ~5e-6: see :func:`_trace_row`).
 
 The band must be in place before ``mj_step`` (MuJoCo builds its friction rows in
 the position stage), so the hook runs between steps rather than as a MuJoCo
@@ -43,18 +45,18 @@ from mgs_mj.physics.step import mechanism_step, weight_band
 from mgs_mj.physics.weight import inertial_load
 
 MAX_DRIVE_JOINTS = 3         # the arm pivot, or the IMU base's two slides and yaw
-# The hook's integer array: qpos / dof addresses of the joints it touches, sensordata
-# addresses of the accelerometer and gyro, trace every this many steps, counters (steps
-# taken, trace rows in the current buffer), 1 to skip the rigid step while the weight
-# sticks (see run_steps) and the steps skipped so, the number of drive joints, then each
-# drive joint's (qpos, dof) address.
+# The hook's integer array: qpos / dof addresses of the joints it touches, trace every this
+# many steps, counters (steps taken, trace rows in the current buffer), 1 to skip the rigid
+# step while the weight sticks (see run_steps) and the steps skipped so, MuJoCo evaluates its
+# sensors in every this many steps (0: never; the environment's observations read them every
+# step, runs do not), the number of drive joints, then each drive joint's (qpos, dof) address.
 INT_SLOTS = ("weight_qpos", "weight_dof", "rotor_qpos", "rotor_dof", "barrel_qpos", "barrel_dof",
-             "acc_adr", "gyro_adr", "trace_every", "steps", "trace_rows", "skip_stuck", "steps_skipped",
+             "trace_every", "steps", "trace_rows", "skip_stuck", "steps_skipped", "sensor_every",
              "n_drive", *(f"drive{j}_{a}" for j in range(MAX_DRIVE_JOINTS) for a in ("qpos", "dof")))
-(I_WQ, I_WV, I_RQ, I_RV, I_BQ, I_BV, I_ACC, I_GYRO, I_TREVERY, I_K, I_NTR, I_STICK, I_NSKIP, I_ND) = (
+(I_WQ, I_WV, I_RQ, I_RV, I_BQ, I_BV, I_TREVERY, I_K, I_NTR, I_STICK, I_NSKIP, I_SENSORS, I_ND) = (
     INT_SLOTS.index(n) for n in ("weight_qpos", "weight_dof", "rotor_qpos", "rotor_dof", "barrel_qpos", "barrel_dof",
-                                 "acc_adr", "gyro_adr", "trace_every", "steps", "trace_rows", "skip_stuck",
-                                 "steps_skipped", "n_drive"))
+                                 "trace_every", "steps", "trace_rows", "skip_stuck", "steps_skipped", "sensor_every",
+                                 "n_drive"))
 I_DRIVE = INT_SLOTS.index("drive0_qpos")
 I_SIZE = len(INT_SLOTS)
 # The hook's float array: the feed-forward inertia of each drive joint, then the rigid step [s].
@@ -63,10 +65,11 @@ C_FF, C_DT = FLOAT_SLOTS.index("drive0_ff_inertia"), FLOAT_SLOTS.index("dt_s")
 
 # The drive table: one row per rigid step. Per drive joint its position, velocity and
 # acceleration (q [m or rad], v, a), then the excitation of eq. (5) at the weight's
-# axis: specific force f_x, f_y [m/s^2] and housing angular acceleration wd_z [rad/s^2].
+# axis: specific force f_x, f_y [m/s^2] and housing angular acceleration wd_z [rad/s^2],
+# and the housing's angular rate w_z [rad/s] at the step's start (the trace's gyro).
 DRIVE_SLOTS = ("q", "v", "a")
-TABLE_COLUMNS = (*(f"drive{j}_{x}" for j in range(MAX_DRIVE_JOINTS) for x in DRIVE_SLOTS), "f_x", "f_y", "wd_z")
-T_FX, T_FY, T_WDZ = (TABLE_COLUMNS.index(c) for c in ("f_x", "f_y", "wd_z"))
+TABLE_COLUMNS = (*(f"drive{j}_{x}" for j in range(MAX_DRIVE_JOINTS) for x in DRIVE_SLOTS), "f_x", "f_y", "wd_z", "w_z")
+T_FX, T_FY, T_WDZ, T_WZ = (TABLE_COLUMNS.index(c) for c in ("f_x", "f_y", "wd_z", "w_z"))
 T_SIZE = len(TABLE_COLUMNS)
 
 
@@ -88,18 +91,18 @@ N_SLOTS = len(DRIVE_SLOTS)
 
 @njit(cache=True)
 def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss,
-         sensordata, S, P, vlog, jlog, trace):
+         S, P, vlog, jlog, trace):
     """POST: the step of table[row - 1] just ended; PRE: table[row] is next."""
     wq, wv = ints[I_WQ], ints[I_WV]
+    prev = table[row - 1]
     if flags & POST:
-        prev = table[row - 1]
         phi0 = S[S_PHI]
         A = inertial_load(P[P_M] * P[P_L], P[P_J], prev[T_FX], prev[T_FY], prev[T_WDZ], phi0)
         tau_mech = qfrc_applied[wv] + qfrc_constraint[wv]
         mechanism_step(S, P, qpos[wq], qvel[wv], A, tau_mech, cf[C_DT], vlog, jlog)
         ints[I_K] += 1
     if ints[I_K] % ints[I_TREVERY] == 0 and ints[I_NTR] < trace.shape[0]:
-        _trace_row(trace[ints[I_NTR]], ints, qpos, qvel, sensordata, S)
+        _trace_row(trace[ints[I_NTR]], ints, qpos, qvel, prev, S)
         ints[I_NTR] += 1
     if flags & PRE:
         cur = table[row]
@@ -116,32 +119,36 @@ def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint,
 
 
 @njit(cache=True)
-def _trace_row(tr, ints, qpos, qvel, sensordata, S):
-    """The state at S[S_T]; the IMU columns are MuJoCo's sensors of the step that
-    just ended, i.e. at S[S_T] - dt (sensors are computed before integration)."""
+def _trace_row(tr, ints, qpos, qvel, prev, S):
+    """The state at S[S_T]. The IMU columns are those of the step that just ended, at its
+    start S[S_T] - dt as MuJoCo's sensors (computed before integration) read them: the drive
+    row ``prev``'s specific force (f_x, f_y, 0) and rate (0, 0, w_z).
+    In these planar scenes that is what the MJCF's accelerometer and gyro on the housing
+    measure, up to the armature feed-forward's residual (~5e-6 of f_x; f_y and w_z to
+    round-off: tests/sim/test_coupling.py), without MuJoCo's sensor stage in every traced step.
+    """
     tr[TR_T], tr[TR_PHI], tr[TR_PHID] = S[S_T], qpos[ints[I_WQ]], qvel[ints[I_WV]]
     tr[TR_DRIVE] = qpos[ints[I_DRIVE + 2 * (ints[I_ND] - 1)]]
     tr[TR_BETA], tr[TR_ALPHA], tr[TR_ALPHAD] = S[S_BETA], S[S_ALPHA], S[S_ALPHAD]
     tr[TR_EDGE], tr[TR_ELOAD] = S[S_EDGE], S[S_ELOAD]
-    for i in range(3):
-        tr[TR_ACC + i] = sensordata[ints[I_ACC] + i]
-        tr[TR_GYRO + i] = sensordata[ints[I_GYRO] + i]
+    tr[TR_ACC], tr[TR_ACC + 1], tr[TR_ACC + 2] = prev[T_FX], prev[T_FY], 0.0
+    tr[TR_GYRO], tr[TR_GYRO + 1], tr[TR_GYRO + 2] = 0.0, 0.0, prev[T_WZ]
 
 
-def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], acc_adr: int,
-                    gyro_adr: int, tr_every: int, ff_mass: np.ndarray, dt: float, skip_stuck: bool = True):
+def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], tr_every: int, ff_mass: np.ndarray,
+                    dt: float, skip_stuck: bool = True, sensor_every: int = 0):
     """Pack the hook's integer and float coupling arrays.
 
     addr maps joint role ("weight", "rotor", "barrel") and each drive joint's name to
-    its (qpos address, dof address); ``skip_stuck``: skip rigid steps while the weight sticks.
+    its (qpos address, dof address); ``skip_stuck``: skip rigid steps while the weight sticks;
+    ``sensor_every``: MuJoCo evaluates its sensors in every this many steps (0: never).
     """
     ints = np.zeros(I_SIZE, dtype=np.int64)
     ints[I_WQ], ints[I_WV] = addr["weight"]
     ints[I_RQ], ints[I_RV] = addr["rotor"]
     ints[I_BQ], ints[I_BV] = addr["barrel"]
-    ints[I_ACC], ints[I_GYRO], ints[I_TREVERY] = acc_adr, gyro_adr, tr_every
-    ints[I_ND] = len(drive)
-    ints[I_STICK] = int(skip_stuck)
+    ints[I_TREVERY], ints[I_ND] = tr_every, len(drive)
+    ints[I_STICK], ints[I_SENSORS] = int(skip_stuck), int(sensor_every)
     for j, name in enumerate(drive):
         ints[I_DRIVE + 2 * j], ints[I_DRIVE + 2 * j + 1] = addr[name]
     cf = np.zeros(len(FLOAT_SLOTS))
@@ -152,21 +159,21 @@ def coupling_arrays(addr: dict[str, tuple[int, int]], drive: tuple[str, ...], ac
 
 @njit(cache=True)
 def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qvel, qfrc_applied,
-              qfrc_constraint, frictionloss, sensordata, S, P, vlog, jlog, trace, dflags):
+              qfrc_constraint, frictionloss, S, P, vlog, jlog, trace, dflags):
     """n rigid steps with the hook between them; table[1:n+1] are their drive rows and
     table[0] the previous step's (posted first when ``post_first``); the last step is
     posted when ``post_last``. ``step(mp, dp)`` is MuJoCo's C mj_step. Stops early when
     a guard trips (S[S_FAIL]).
 
-    ``dflags`` views mjModel.opt.disableflags: sensors (MuJoCo's most expensive stage
-    here) are computed only in the steps whose end is traced.
+    ``dflags`` views mjModel.opt.disableflags: MuJoCo's sensors (its most expensive stage
+    here) are evaluated only in every ``ints[I_SENSORS]``-th step (never when 0: the trace reads
+    the drive table).
 
-    While the weight sticks (:func:`sticks`) an untraced step is not handed to MuJoCo:
-    the drive is prescribed, so the stuck weight's state at the end of the step is
-    known (same angle, rate 0) and the next step's hook resets the drive joints.
+    While the weight sticks (:func:`sticks`) a step is not handed to MuJoCo: the drive is
+    prescribed, so the stuck weight's state at the end of the step is known (same angle,
+    rate 0) and the next step's hook resets the drive joints.
     """
-    args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, sensordata, S, P, vlog,
-            jlog, trace)
+    args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, S, P, vlog, jlog, trace)
     base = dflags[0] & ~SENSOR_OFF
     hook(1, PRE | (POST if post_first else 0), *args)
     for j in range(n):
@@ -175,17 +182,29 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
             if S[S_FAIL] != 0.0:
                 dflags[0] = base
                 return
-        traced = (ints[I_K] + 1) % ints[I_TREVERY] == 0
-        if ints[I_STICK] and not traced and sticks(table[j], table[j + 1], ints, qpos, qvel, qfrc_applied,
-                                                   frictionloss, P):
-            qvel[ints[I_WV]] = 0.0
-            ints[I_NSKIP] += 1
+        if ints[I_STICK] and sticks(table[j], table[j + 1], ints, qpos, qvel, qfrc_applied, frictionloss, P):
+            _skip_step(table[j + 1], ints, cf[C_DT], qpos, qvel)
             continue
-        dflags[0] = base if traced else base | SENSOR_OFF
+        every = ints[I_SENSORS]
+        dflags[0] = base if every > 0 and (ints[I_K] + 1) % every == 0 else base | SENSOR_OFF
         step(mp, dp)
     dflags[0] = base
     if post_last:
         hook(n + 1, POST, *args)
+
+
+@njit(cache=True)
+def _skip_step(row, ints, dt, qpos, qvel) -> None:
+    """The end of a step not handed to MuJoCo (its weight stuck): the weight at rest where it
+    was, and each drive joint moved as MuJoCo's semi-implicit Euler moves it under the row's
+    acceleration (v += dt a, q += dt v), so what the trace reads and the next step resets is
+    what MuJoCo would have left (up to the feed-forward's ~1e-5 residual in a)."""
+    qvel[ints[I_WV]] = 0.0
+    for k in range(ints[I_ND]):
+        qa, va, col = ints[I_DRIVE + 2 * k], ints[I_DRIVE + 2 * k + 1], N_SLOTS * k
+        qvel[va] = row[col + 1] + dt * row[col + 2]
+        qpos[qa] = row[col] + dt * qvel[va]
+    ints[I_NSKIP] += 1
 
 
 STICK_RAD_S = 1e-9

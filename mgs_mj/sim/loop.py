@@ -20,6 +20,7 @@ from mgs_mj.sim.coupling import (
     T_FY,
     T_SIZE,
     T_WDZ,
+    T_WZ,
     TR_SIZE,
     coupling_arrays,
     disableflags_view,
@@ -79,17 +80,21 @@ class Coupled:
         rotor_substep: largest rotor RK4 sub-step [s]; voltage_dt: load-voltage sample interval [s].
         tr_every: trace every this many steps; chunk_steps: the largest chunk :meth:`steps` takes.
         buffers: keep voltage samples and trace rows (False: the environment, which reads the state).
-        skip_stuck: skip untraced rigid steps while the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
+        skip_stuck: skip rigid steps while the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
+        sensor_every: have MuJoCo evaluate its sensors in every this many steps (0: never; the
+            environment reads them every step, a run's trace takes its IMU columns from the drive table).
     """
 
     def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, params: Params, drive_names: tuple[str, ...], *,
                  load_ohm: float, timestep: float, rotor_substep: float, voltage_dt: float = 5e-5,
-                 tr_every: int = 1, chunk_steps: int = 1, buffers: bool = True, skip_stuck: bool = True) -> None:
+                 tr_every: int = 1, chunk_steps: int = 1, buffers: bool = True, skip_stuck: bool = True,
+                 sensor_every: int = 0) -> None:
         addr, ff_mass = joint_addresses(m, d, drive_names)
         self.m, self.d, self.timestep, self.addr, self.ff_mass = m, d, timestep, addr, ff_mass
         acc, gyro = int(m.sensor(mdl.ACC_SENSOR).adr[0]), int(m.sensor(mdl.GYRO_SENSOR).adr[0])
         self.sensor_adr = (acc, gyro)
-        self.ints, self.floats = coupling_arrays(addr, drive_names, acc, gyro, tr_every, ff_mass, timestep, skip_stuck)
+        self.ints, self.floats = coupling_arrays(addr, drive_names, tr_every, ff_mass, timestep, skip_stuck,
+                                                 sensor_every)
         self.P = layout.pack_params(params, load_ohm, rotor_substep, voltage_dt)
         self.S = layout.initial_state(0.0)
         self.jlog = np.zeros((1024, layout.J_SIZE))
@@ -128,7 +133,7 @@ class Coupled:
         with profiling_clock_off():
             run_steps(self._mj_step, m._address, d._address, n, post_first, post_last, self.table, self.ints,
                       self.floats, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_constraint, m.dof_frictionloss,
-                      d.sensordata, self.S, self.P, self.vbuf, self.jlog, self.trbuf, self.dflags)
+                      self.S, self.P, self.vbuf, self.jlog, self.trbuf, self.dflags)
         if int(self.S[layout.S_NJ]) > self.jlog.shape[0] // 2:
             self.jlog = np.concatenate([self.jlog, np.zeros_like(self.jlog)])
 
@@ -167,7 +172,7 @@ class Coupled:
 
 
 def fill_bench_excitation(rows: np.ndarray, rig: Params) -> None:
-    """Fill the eq. (5) columns of bench drive-table ``rows`` from their arm columns
-    (angle, rate, acceleration of drive joint 0) on the rig of ``rig`` (arm length, g)."""
-    fx, fy, _, wdz = swing_arm_inertial(rows[:, 0], rows[:, 1], rows[:, 2], rig.arm_length_m, rig.g_m_s2)
-    rows[:, T_FX], rows[:, T_FY], rows[:, T_WDZ] = fx, fy, wdz
+    """Fill the eq. (5) columns and the housing rate of bench drive-table ``rows`` from their arm
+    columns (angle, rate, acceleration of drive joint 0) on the rig of ``rig`` (arm length, g)."""
+    fx, fy, wz, wdz = swing_arm_inertial(rows[:, 0], rows[:, 1], rows[:, 2], rig.arm_length_m, rig.g_m_s2)
+    rows[:, T_FX], rows[:, T_FY], rows[:, T_WDZ], rows[:, T_WZ] = fx, fy, wdz, wz

@@ -29,6 +29,7 @@ from mgs_mj.sim.coupling import (
     T_FY,
     T_SIZE,
     T_WDZ,
+    T_WZ,
     TR_ELOAD,
     TR_SIZE,
     TR_T,
@@ -63,12 +64,13 @@ def default_timestep(excitation: Excitation) -> float:
     return BENCH_TIMESTEP if isinstance(excitation, BenchExcitation) else IMU_TIMESTEP
 
 
-LEGACY_STEP = {"timestep": 5e-4, "rotor_substep": 2.5e-5, "skip_stuck": False}
+LEGACY_STEP = {"timestep": 5e-4, "rotor_substep": 2.5e-5, "skip_stuck": False, "mj_sensors": True}
 """The step before issue 14 (``--legacy-step``, and the baseline of ``mgs-mj bench-speed``):
-a 5e-4 s rigid step, 2.5e-5 s rotor sub-steps and every step handed to MuJoCo."""
+a 5e-4 s rigid step, 2.5e-5 s rotor sub-steps and every step handed to MuJoCo, with its
+sensors evaluated in every traced step."""
 QUICK_TRACE_RATE_HZ = 10.0
 """Trace rate [Hz] of runs whose trace nobody reads (sweep rows, design objectives): few
-traced steps, so few steps need MuJoCo's sensors and stuck steps can be skipped."""
+traced steps to write."""
 DEFAULT_VOLTAGE_RATE_HZ = 20_000.0
 DEFAULT_TRACE_RATE_HZ = 1_000.0
 DEFAULT_STEPPER = None  # exact sinusoid; Stepper(microsteps=N) models the quantised drive
@@ -185,14 +187,13 @@ class Result:
 
 
 def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 1200.0,
-        duration_s: float = 40.0, *, timestep: float | None = None,
-        rotor_substep: float = DEFAULT_ROTOR_SUBSTEP,
+        duration_s: float = 40.0, *, timestep: float | None = None, rotor_substep: float = DEFAULT_ROTOR_SUBSTEP,
         voltage_rate_hz: float = DEFAULT_VOLTAGE_RATE_HZ,
         trace_rate_hz: float = DEFAULT_TRACE_RATE_HZ, stepper: Stepper | None = DEFAULT_STEPPER,
         progress: Callable[[float], None] | None = None, chunk_steps: int = 50_000,
         sink: MemorySink | DiskSink | None = None, audit_bound: float = 0.05,
         load_control: Callable[[float, float, int], float] | None = None, control_every_s: float = 0.05,
-        skip_stuck: bool = True, spring_twist0_rad: float = 0.0) -> Result:
+        skip_stuck: bool = True, spring_twist0_rad: float = 0.0, mj_sensors: bool = False) -> Result:
     """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
 
     Args:
@@ -213,9 +214,10 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
             :meth:`mgs_mj.control.controllers.PerturbObserve.update`): called every
             ``control_every_s`` [s] with (time [s], load energy so far [J], completed jumps),
             it returns the load [ohm] to hold next; ``load_ohm`` is the start load.
-        skip_stuck: skip MuJoCo in untraced steps where the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
+        skip_stuck: skip MuJoCo in steps where the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
         spring_twist0_rad: the spring pre-wound by this twist at the start [rad], >= 0 (rotor at rest
             at alpha = 0); the audit books k twist^2 / 2 as stored at the start (``stored_start_J``).
+        mj_sensors: MuJoCo's sensors evaluated in traced steps (:data:`LEGACY_STEP`; the trace reads the table).
 
     Raises:
         ParamsError: a bad argument (e.g. ``spring_twist0_rad`` negative or not finite).
@@ -233,8 +235,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     n_steps = int(round(duration_s / timestep))
     tr_every = max(1, int(round(1.0 / (trace_rate_hz * timestep))))
     rig = Coupled(m, mujoco.MjData(m), params, (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS, load_ohm=load_ohm,
-                  timestep=timestep, rotor_substep=rotor_substep, voltage_dt=1.0 / voltage_rate_hz,
-                  tr_every=tr_every, chunk_steps=chunk_steps, skip_stuck=skip_stuck)
+                  timestep=timestep, rotor_substep=rotor_substep, voltage_dt=1.0 / voltage_rate_hz, tr_every=tr_every,
+                  chunk_steps=chunk_steps, skip_stuck=skip_stuck, sensor_every=tr_every if mj_sensors else 0)
     rig.place_weight(rest_angle(excitation, params), float(spring_twist0_rad))
     drive = _Drive(excitation, params, stepper, timestep)
     sink = sink if sink is not None else MemorySink()
@@ -312,7 +314,7 @@ class _Drive:
         out[:, table_column(x, "a")] = c * fx - s * fy  # base acceleration (world) = R(yaw) f
         out[:, table_column(y, "a")] = s * fx + c * fy
         out[:, table_column(z, "q")], out[:, table_column(z, "v")], out[:, table_column(z, "a")] = yaw, wz, wdz
-        out[:, T_FX], out[:, T_FY], out[:, T_WDZ] = fx, fy, wdz
+        out[:, T_FX], out[:, T_FY], out[:, T_WDZ], out[:, T_WZ] = fx, fy, wdz, wz
         return out
 
 
