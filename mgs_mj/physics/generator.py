@@ -51,9 +51,9 @@ def detent_torque_sc(s: float, c: float, T_D: float, asym: float = 0.0) -> float
 
 
 @njit(cache=True)
-def detent_stiffness(alpha: float, T_D: float, p: float, asym: float = 0.0) -> float:
-    """-dT_d/dalpha of eq. (11) [N m/rad]: the detent well's stiffness (2 p T_D at a well's bottom)."""
-    s, c = math.sin(p * alpha), math.cos(p * alpha)
+def detent_stiffness_sc(s: float, c: float, T_D: float, p: float, asym: float = 0.0) -> float:
+    """-dT_d/dalpha of eq. (11) [N m/rad] from s = sin(p alpha) and c = cos(p alpha): the detent
+    well's stiffness (2 p T_D at a well's bottom)."""
     s2, c2 = 2.0 * s * c, c * c - s * s
     return T_D * (2.0 * p * (1.0 + asym * c) * c2 - asym * p * s * s2)
 

@@ -34,8 +34,8 @@ from numba import njit
 
 from mgs_mj.physics.generator import (
     COULOMB_SMOOTH_RAD_S,
-    detent_stiffness,
-    detent_torque,
+    detent_stiffness_sc,
+    detent_torque_sc,
     load_voltage,
     rotor_rk4,
 )
@@ -122,7 +122,7 @@ def rotor_substep_cap(S, P) -> float:
     as the spring tilts it, F^2 / (2 K) for the net conservative torque F = eta2 tau_s + T_d
     (eqs. (9), (11)) and the well's stiffness K = -dF/dalpha (a harmonic well's energy above its
     minimum); its speed amplitude is sqrt(alphad^2 + F^2 / (I_gt K)). The test lets a jump's
-    ring-down (about 40 % of the time a jump is open on the bench run) take the quiet steps,
+    ring-down (about 40 % of the time a jump is open on the bench run) take the ring-down steps,
     while a swing passing a turning point (slow there, hundreds of rad/s at the bottom) or a
     rotor on a well's flank (K <= 0) keeps the fine ones.
     """
@@ -132,8 +132,9 @@ def rotor_substep_cap(S, P) -> float:
     if S[S_INJ] == 0.0:
         return QUIET_SUBSTEP_S
     p, T_D, asym, alpha, eta2 = P[P_POLES], P[P_TD], P[P_DASYM], S[S_ALPHA], P[P_ETA2]
-    force = eta2 * spring_torque(S[S_BETA], alpha, P[P_K], eta2) + detent_torque(alpha, T_D, p, asym)
-    stiffness = detent_stiffness(alpha, T_D, p, asym) + eta2 * eta2 * P[P_K]
+    s, c = math.sin(p * alpha), math.cos(p * alpha)  # one pair for the torque and its slope
+    force = eta2 * spring_torque(S[S_BETA], alpha, P[P_K], eta2) + detent_torque_sc(s, c, T_D, asym)
+    stiffness = detent_stiffness_sc(s, c, T_D, p, asym) + eta2 * eta2 * P[P_K]
     if stiffness <= 0.0 or alphad * alphad + force * force / (P[P_IGT] * stiffness) >= QUIET_ROTOR_RAD_S ** 2:
         return P[P_H]
     return max(P[P_H], RINGDOWN_SUBSTEP_S)

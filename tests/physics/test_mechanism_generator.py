@@ -10,7 +10,7 @@ from mgs_mj.params import Params
 from mgs_mj.physics import layout
 from mgs_mj.physics.generator import (
     detent_energy,
-    detent_stiffness,
+    detent_stiffness_sc,
     detent_torque,
     detent_torque_sc,
     emf,
@@ -44,17 +44,17 @@ def test_detent_energy_is_the_potential_of_the_detent_torque():
 
 
 def test_detent_stiffness_is_minus_the_slope_of_the_detent_torque_and_the_sine_cosine_form_agrees():
-    """detent_stiffness = -dT_d/dalpha (2 p T_D at a well's bottom); eq. (11) from sin/cos of p alpha
+    """detent_stiffness_sc = -dT_d/dalpha (2 p T_D at a well's bottom); eq. (11) from sin/cos of p alpha
     (sin 2 p alpha = 2 s c) is the same torque as from sin(2 p alpha) itself."""
     a = np.linspace(-1, 1, 4001)
     for asym in (0.0, 0.3):
         T = np.array([detent_torque(x, 1.1e-5, 7, asym) for x in a])
-        K = np.array([detent_stiffness(x, 1.1e-5, 7, asym) for x in a])
+        K = np.array([detent_stiffness_sc(math.sin(7 * x), math.cos(7 * x), 1.1e-5, 7, asym) for x in a])
         np.testing.assert_allclose(K[1:-1], -np.gradient(T, a)[1:-1], atol=2e-7)  # K reaches 2 p T_D (1 + e) ~ 2e-4
         direct = -1.1e-5 * (1.0 + asym * np.cos(7 * a)) * np.sin(14 * a)
         sc = np.array([detent_torque_sc(math.sin(7 * x), math.cos(7 * x), 1.1e-5, asym) for x in a])
         np.testing.assert_allclose(sc, direct, rtol=0, atol=1e-19)
-    assert detent_stiffness(0.0, 1.1e-5, 7) == pytest.approx(2 * 7 * 1.1e-5)
+    assert detent_stiffness_sc(0.0, 1.0, 1.1e-5, 7) == pytest.approx(2 * 7 * 1.1e-5)
 
 
 def test_lossless_rotor_conserves_spring_rotor_detent_energy():
