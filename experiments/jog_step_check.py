@@ -5,8 +5,12 @@ rigid step is halved down to 1/16 of the default; for subjects 1-3 the default i
 the 4x finer step (rigid step and rotor sub-step both divided by 4, as the benchmark does).
 With ``--where``, subject 0's jumps at the default step and at the 4x finer step are matched by
 start time (within JUMP_MATCH_S) and the stretches where the two sequences part are printed.
+With ``--perturb``, subject 0 is run at each rigid step of 2, 1, 1/2 and 1/4 times the default,
+each also scaled by 1 + eps for the eps of PERTURB (steps that differ by a tenth of a percent):
+a jump count that one such run shows can be a coin toss at a release threshold, while the
+counts and the mean power over the perturbed runs show the step's bias.
 
-    python experiments/jog_step_check.py [--seconds 60] [--subjects 3] [--where]
+    python experiments/jog_step_check.py [--seconds 60] [--subjects 3] [--where | --perturb]
 """
 
 from __future__ import annotations
@@ -40,6 +44,22 @@ def unmatched(a: np.ndarray, b: np.ndarray) -> list[tuple[str, float]]:
     return out
 
 
+PERTURB = (0.0, 1e-4, -1e-4, 3e-4, -3e-4, 1e-3, -1e-3)
+"""Relative changes of a rigid step for ``--perturb`` (each far too small to matter to the physics)."""
+
+
+def perturbed(table, params: Params, seconds: float) -> None:
+    """Print subject 0's jump counts and mean power over the PERTURB steps around each of 2, 1,
+    1/2 and 1/4 times the default rigid step (the default rotor sub-step throughout)."""
+    dt = default_timestep(table)
+    print(f"subject 0, {seconds:g} s: each rigid step also scaled by 1 + eps, eps in {PERTURB}")
+    for f in (2.0, 1.0, 0.5, 0.25):
+        runs = [run(table, params, LOAD_OHM, seconds, timestep=f * dt * (1 + eps)) for eps in PERTURB]
+        power = np.array([r.mean_power_W * 1e6 for r in runs])
+        print(f"  rigid step {f * dt:.3g} s: jumps {[r.n_jumps for r in runs]}, mean power {power.mean():.2f} "
+              f"+- {power.std():.2f} uW (range {power.min():.2f}-{power.max():.2f})", flush=True)
+
+
 def where(table, params: Params, seconds: float) -> None:
     """Print where subject 0's jumps at the default step and at the 4x finer step part."""
     a = run(table, params, LOAD_OHM, seconds)
@@ -56,11 +76,12 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated time per run [s] (60)")
     ap.add_argument("--subjects", type=int, default=3, help="further subjects compared with the 4x finer step (3)")
     ap.add_argument("--where", action="store_true", help="only: where subject 0's jump sequences part")
+    ap.add_argument("--perturb", action="store_true", help="only: subject 0 at perturbed steps (the step's bias)")
     args = ap.parse_args()
     params = Params.nominal()
     _, table = treadmill("jog", 0, "wrist", duration_s=args.seconds)
-    if args.where:
-        where(table, params, args.seconds)
+    if args.where or args.perturb:
+        (where if args.where else perturbed)(table, params, args.seconds)
         return 0
     dt = default_timestep(table)
     print(f"subject 0, jogging, wrist, {LOAD_OHM:g} ohm, {args.seconds:g} s; default rigid step {dt:g} s")
