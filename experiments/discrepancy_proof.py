@@ -512,11 +512,36 @@ def _rates(results: list[dict]) -> list[str]:
     return lines
 
 
+def _by_mode(results: list[dict], key: str, unit: str) -> str:
+    """"  by mode: M median X unit (count), ..." of ``key`` over the results of each mode."""
+    modes = sorted({r["spec"].get("mode", "single") for r in results})
+    return "  by mode: " + ", ".join(
+        f"{m} median {np.median([r[key] for r in results if r['spec'].get('mode', 'single') == m]):.0f}{unit}"
+        f" ({sum(r['spec'].get('mode', 'single') == m for r in results)})" for m in modes)
+
+
+def _cost(results: list[dict]) -> list[str]:
+    """What the diagnoses cost: wall time, CPU time and simulations per case (the simulations,
+    (model, recording) runs, do not depend on the machine: the search's own cost)."""
+    times = [r["diagnose_s"] for r in results]
+    cpu = [r["diagnose_cpu_s"] for r in results if "diagnose_cpu_s" in r]
+    sims = [r["n_runs"] for r in results]
+    several = len({r["spec"].get("mode", "single") for r in results}) > 1
+    lines = [f"diagnose time per case: median {np.median(times):.0f} s, max {max(times):.0f} s "
+             f"(targets: median <= 300 s for 4-6 recordings, issue 12; <= 60 s, issue 14)"]
+    lines += [_by_mode(results, "diagnose_s", " s")] if several else []
+    if cpu:
+        lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
+                     f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
+    lines.append(f"simulations per case: median {np.median(sims):.0f}, max {max(sims)}")
+    return lines + ([_by_mode(results, "n_runs", "")] if several else [])
+
+
 def summarise(results: list[dict]) -> str:
     """The confusion table, the numbers against the targets and the per-case table."""
     lines = [*_confusion(results), "", *_rates(results), ""]
     lines.append(f"{'case':>4s} {'true':<36s} {'found':<36s} {'integr.':<9s} {'recs':>4s} {'rec_s':>5s} "
-                 f"{'chi2 before':>11s} {'after':>7s} {'held-out':>8s} {'param err':>9s} {'diag_s':>6s}")
+                 f"{'chi2 before':>11s} {'after':>7s} {'held-out':>8s} {'param err':>9s} {'diag_s':>6s} {'sims':>5s}")
     for r in sorted(results, key=lambda r: (r["spec"].get("mode", "single"), r["spec"]["index"])):
         s = r["spec"]
         pe = f"{100 * r['primary_error']:.1f}%" if r["primary_error"] is not None else "-"
@@ -524,19 +549,8 @@ def summarise(results: list[dict]) -> str:
         af = f"{r['chi2_after']:.0f}" if r["chi2_after"] is not None else "-"
         lines.append(f"{s['index']:>4d} {s['kind'][:36]:<36s} {r['found'][:36]:<36s} {s['integrator']:<9s} "
                      f"{r['n_recordings']:>4d} {r['recording_s']:>5.0f} {r['chi2_before']:>11.0f} {af:>7s} "
-                     f"{ho:>8s} {pe:>9s} {r['diagnose_s']:>6.0f}")
-    times = [r["diagnose_s"] for r in results]
-    cpu = [r["diagnose_cpu_s"] for r in results if "diagnose_cpu_s" in r]
-    lines += ["", f"diagnose time per case: median {np.median(times):.0f} s, max {max(times):.0f} s "
-              f"(targets: median <= 300 s for 4-6 recordings, issue 12; <= 60 s, issue 14)"]
-    modes = sorted({r["spec"].get("mode", "single") for r in results})
-    if len(modes) > 1:
-        lines.append("  by mode: " + ", ".join(
-            f"{m} median {np.median([r['diagnose_s'] for r in results if r['spec'].get('mode', 'single') == m]):.0f} s"
-            f" ({sum(r['spec'].get('mode', 'single') == m for r in results)})" for m in modes))
-    if cpu:
-        lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
-                     f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
+                     f"{ho:>8s} {pe:>9s} {r['diagnose_s']:>6.0f} {r['n_runs']:>5d}")
+    lines += ["", *_cost(results)]
     story = [r for r in results if r["spec"]["index"] == 0 and r["spec"]["baseline"] == "viscous"]
     if story:
         r = story[0]

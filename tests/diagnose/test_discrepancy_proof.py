@@ -184,3 +184,16 @@ def test_saved_results_are_read_from_directories_and_json_lists_each_case_once(t
     with pytest.raises(SystemExit) as exc:
         proof.main(["--summarise", str(tmp_path / "missing")])
     assert exc.value.code == 2
+
+
+def test_the_summary_counts_each_cases_simulations_by_mode():
+    """The search's own cost, apart from the machine: the median (model, recording) runs per case,
+    over all cases and by mode."""
+    proof = _proof()
+    runs = {"controls": [300, 340], "two-effects": [2900, 4100, 4400]}
+    rows = [{"spec": {"mode": m, "index": i}, "n_runs": n, "diagnose_s": n / 30.0}
+            for m, ns in runs.items() for i, n in enumerate(ns)]
+    lines = proof._cost(rows)
+    assert "simulations per case: median 2900, max 4400" in lines
+    assert lines[-1] == "  by mode: controls median 320 (2), two-effects median 4100 (3)"
+    assert lines[1] == "  by mode: controls median 11 s (2), two-effects median 137 s (3)"
