@@ -73,6 +73,8 @@ os.sched_setaffinity(0, {{{core}}})
 ARGS = json.loads({args!r})
 {setup}
 warm()
+print("ready", flush=True)
+sys.stdin.readline()  # both trees start the clock together
 times, out = [], None
 for _ in range({repeat}):
     t0 = time.perf_counter()
@@ -118,12 +120,21 @@ def ratios(new: list[float], base: list[float]) -> dict[str, float]:
 def _spawn(tree: Path, workload: str, core: int, repeat: int, args: dict) -> subprocess.Popen:
     code = CHILD.format(core=core, args=json.dumps(args), setup=WORKLOADS[workload], repeat=repeat)
     env = {**os.environ, "PYTHONPATH": str(tree), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
-    return subprocess.Popen([sys.executable, "-c", code], cwd=tree, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([sys.executable, "-c", code], cwd=tree, env=env, stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _collect(proc: subprocess.Popen, label: str) -> dict:
-    out, err = proc.communicate()
+def _ready(proc: subprocess.Popen, label: str) -> None:
+    """Wait until ``proc`` has warmed up (its "ready" line)."""
+    if proc.stdout.readline().strip() != "ready":
+        _collect(proc, label)  # it failed before: raises with its error
+        raise RuntimeError(f"the {label} tree's workload did not start")
+
+
+def _collect(proc: subprocess.Popen, label: str, go: str | None = "go\n") -> dict:
+    """The workload's {"times", "tell"} once ``proc`` has run it (``go``: its start line, None
+    when it was told to start already)."""
+    out, err = proc.communicate(go)
     if proc.returncode != 0:
         raise RuntimeError(f"the {label} tree's workload failed:\n{err.strip()[-2000:]}")
     return json.loads(out.strip().splitlines()[-1])
@@ -133,11 +144,17 @@ def paired_round(trees: tuple[Path, Path], cores: tuple[int, int], workload: str
                  args: dict) -> tuple[dict, dict]:
     """Both trees' workload at once, this tree on ``cores[0]``, the baseline on ``cores[1]``
     (in turn when there is one core): their {"times", "tell"}."""
+    labels = ("new", "baseline")
     if len(os.sched_getaffinity(0)) < 2:
         return tuple(_collect(_spawn(t, workload, 0, repeat, args), label)
-                     for t, label in zip(trees, ("new", "baseline"), strict=True))
+                     for t, label in zip(trees, labels, strict=True))
     procs = [_spawn(t, workload, c, repeat, args) for t, c in zip(trees, cores, strict=True)]
-    return tuple(_collect(p, label) for p, label in zip(procs, ("new", "baseline"), strict=True))
+    for p, label in zip(procs, labels, strict=True):
+        _ready(p, label)
+    for p in procs:  # both warm: start them together
+        p.stdin.write("go\n")
+        p.stdin.flush()
+    return tuple(_collect(p, label, None) for p, label in zip(procs, labels, strict=True))
 
 
 def _diagnose_args(case: str, tmp: Path) -> dict:
