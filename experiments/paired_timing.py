@@ -95,8 +95,8 @@ def unpack_revision(rev: str, into: Path, repo: Path = ROOT) -> Path:
     tree.mkdir(parents=True)
     tar_path = into / "baseline.tar"
     tar_path.write_bytes(proc.stdout)
-    with tarfile.open(tar_path) as tar:
-        tar.extractall(tree, filter="data")
+    with tarfile.open(tar_path) as tar:  # our own repository's archive; "data" where Python has it
+        tar.extractall(tree, **({"filter": "data"} if hasattr(tarfile, "data_filter") else {}))
     tar_path.unlink()
     return tree
 
@@ -118,7 +118,10 @@ def ratios(new: list[float], base: list[float]) -> dict[str, float]:
 
 
 def _spawn(tree: Path, workload: str, core: int, repeat: int, args: dict) -> subprocess.Popen:
-    code = CHILD.format(core=core, args=json.dumps(args), setup=WORKLOADS[workload], repeat=repeat)
+    """``tree``'s workload in a child process pinned to the ``core``-th core this process may use."""
+    allowed = sorted(os.sched_getaffinity(0))
+    code = CHILD.format(core=allowed[core % len(allowed)], args=json.dumps(args), setup=WORKLOADS[workload],
+                        repeat=repeat)
     env = {**os.environ, "PYTHONPATH": str(tree), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
     return subprocess.Popen([sys.executable, "-c", code], cwd=tree, env=env, stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -142,8 +145,8 @@ def _collect(proc: subprocess.Popen, label: str, go: str | None = "go\n") -> dic
 
 def paired_round(trees: tuple[Path, Path], cores: tuple[int, int], workload: str, repeat: int,
                  args: dict) -> tuple[dict, dict]:
-    """Both trees' workload at once, this tree on ``cores[0]``, the baseline on ``cores[1]``
-    (in turn when there is one core): their {"times", "tell"}."""
+    """Both trees' workload at once, this tree on ``cores[0]``, the baseline on ``cores[1]`` (indices
+    into the cores this process may use; in turn when there is one): their {"times", "tell"}."""
     labels = ("new", "baseline")
     if len(os.sched_getaffinity(0)) < 2:
         return tuple(_collect(_spawn(t, workload, 0, repeat, args), label)
