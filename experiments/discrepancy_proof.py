@@ -471,6 +471,11 @@ def _score(r: dict) -> str:
     return score(r["spec"]["kind"], r["found"], r.get("named", []), r.get("groups"))
 
 
+def _mode(r: dict) -> str:
+    """A result row's proof mode (rows of single mode carry none)."""
+    return r["spec"].get("mode", "single")
+
+
 def _rates(results: list[dict]) -> list[str]:
     """The numbers against the issue's targets, by what the case hid."""
     def pct(k: int, n: int) -> str:
@@ -478,13 +483,10 @@ def _rates(results: list[dict]) -> list[str]:
 
     controls = [r for r in results if r["spec"]["kind"] == "none"]
     effects = [r for r in results if r["spec"]["kind"] != "none"]
-    def mode(r: dict) -> str:
-        return r["spec"].get("mode", "single")
-
-    oog = [r for r in effects if mode(r) == "out-of-grammar"]
-    groups = {"single effects": [r for r in effects if mode(r) == "single"],
-              "leave-one-out (named by place and form)": [r for r in effects if mode(r) == "leave-one-out"],
-              "two effects (both named)": [r for r in effects if mode(r) == "two-effects"],
+    oog = [r for r in effects if _mode(r) == "out-of-grammar"]
+    groups = {"single effects": [r for r in effects if _mode(r) == "single"],
+              "leave-one-out (named by place and form)": [r for r in effects if _mode(r) == "leave-one-out"],
+              "two effects (both named)": [r for r in effects if _mode(r) == "two-effects"],
               "out of grammar (honest: unexplained or ambiguous)": [r for r in oog if r["spec"]["kind"] in OOG_KINDS],
               "gear ratio (a generated cell, named by place and form)":
                   [r for r in oog if r["spec"]["kind"] not in OOG_KINDS]}
@@ -512,12 +514,10 @@ def _rates(results: list[dict]) -> list[str]:
     return lines
 
 
-def _by_mode(results: list[dict], key: str, unit: str) -> str:
-    """"  by mode: M median X unit (count), ..." of ``key`` over the results of each mode."""
-    modes = sorted({r["spec"].get("mode", "single") for r in results})
-    return "  by mode: " + ", ".join(
-        f"{m} median {np.median([r[key] for r in results if r['spec'].get('mode', 'single') == m]):.0f}{unit}"
-        f" ({sum(r['spec'].get('mode', 'single') == m for r in results)})" for m in modes)
+def _by_mode(results: list[dict], modes: list[str], key: str, unit: str) -> str:
+    """"  by mode: M median X unit (count), ..." of ``key`` over the results of each of ``modes``."""
+    groups = {m: [r[key] for r in results if _mode(r) == m] for m in modes}
+    return "  by mode: " + ", ".join(f"{m} median {np.median(v):.0f}{unit} ({len(v)})" for m, v in groups.items())
 
 
 def _cost(results: list[dict]) -> list[str]:
@@ -526,15 +526,16 @@ def _cost(results: list[dict]) -> list[str]:
     times = [r["diagnose_s"] for r in results]
     cpu = [r["diagnose_cpu_s"] for r in results if "diagnose_cpu_s" in r]
     sims = [r["n_runs"] for r in results]
-    several = len({r["spec"].get("mode", "single") for r in results}) > 1
+    modes = sorted({_mode(r) for r in results})
+    several = len(modes) > 1
     lines = [f"diagnose time per case: median {np.median(times):.0f} s, max {max(times):.0f} s "
              f"(targets: median <= 300 s for 4-6 recordings, issue 12; <= 60 s, issue 14)"]
-    lines += [_by_mode(results, "diagnose_s", " s")] if several else []
+    lines += [_by_mode(results, modes, "diagnose_s", " s")] if several else []
     if cpu:
         lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
                      f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
     lines.append(f"simulations per case: median {np.median(sims):.0f}, max {max(sims)}")
-    return lines + ([_by_mode(results, "n_runs", "")] if several else [])
+    return lines + ([_by_mode(results, modes, "n_runs", "")] if several else [])
 
 
 def summarise(results: list[dict]) -> str:
@@ -542,7 +543,7 @@ def summarise(results: list[dict]) -> str:
     lines = [*_confusion(results), "", *_rates(results), ""]
     lines.append(f"{'case':>4s} {'true':<36s} {'found':<36s} {'integr.':<9s} {'recs':>4s} {'rec_s':>5s} "
                  f"{'chi2 before':>11s} {'after':>7s} {'held-out':>8s} {'param err':>9s} {'diag_s':>6s} {'sims':>5s}")
-    for r in sorted(results, key=lambda r: (r["spec"].get("mode", "single"), r["spec"]["index"])):
+    for r in sorted(results, key=lambda r: (_mode(r), r["spec"]["index"])):
         s = r["spec"]
         pe = f"{100 * r['primary_error']:.1f}%" if r["primary_error"] is not None else "-"
         ho = f"{r['held_out_gain']:.0f}" if r["held_out_gain"] is not None else "-"
