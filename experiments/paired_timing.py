@@ -28,6 +28,7 @@ clock starts, in both trees the same way):
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import os
@@ -54,9 +55,9 @@ WORKLOADS = {
             "job = warm = lambda: run(table, Params.nominal(), 550.0, 60.0)\n"
             "tell = lambda r: {'power_uW': r.mean_power_W * 1e6, 'jumps': r.n_jumps}\n"),
     "diagnose": ("from mgs_mj.diagnose import diagnose\n"
-                 "dirs, baseline = ARGS['dirs'], ARGS['baseline']\n"
                  "from mgs_mj.motion.excitation import BenchExcitation\n"
                  "from mgs_mj.sim.simulate import run\n"
+                 "dirs, baseline = ARGS['dirs'], ARGS['baseline']\n"
                  "job = lambda: diagnose(dirs, baseline, workers=1)\n"
                  "warm = lambda: run(BenchExcitation(1.0, 10.0), None, 1200.0, 0.05)\n"
                  "tell = lambda d: {'verdict': d.verdict, 'effect': d.effect, 'n_runs': d.n_runs}\n"),
@@ -93,11 +94,8 @@ def unpack_revision(rev: str, into: Path, repo: Path = ROOT) -> Path:
         raise ValueError(f"cannot read revision {rev!r} from git in {repo}: {msg[-1] if msg else 'git failed'}")
     tree = into / "baseline"
     tree.mkdir(parents=True)
-    tar_path = into / "baseline.tar"
-    tar_path.write_bytes(proc.stdout)
-    with tarfile.open(tar_path) as tar:  # our own repository's archive; "data" where Python has it
+    with tarfile.open(fileobj=io.BytesIO(proc.stdout)) as tar:  # our own archive; "data" where Python has it
         tar.extractall(tree, **({"filter": "data"} if hasattr(tarfile, "data_filter") else {}))
-    tar_path.unlink()
     return tree
 
 
