@@ -64,29 +64,43 @@ def fd_probes(ev: Evaluator, effect: Effect, at: Evaluation) -> list[Evaluation]
     return ev.evaluate(reqs)
 
 
-def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
-            probes: Sequence[Evaluation]) -> tuple[Evaluation, list[Evaluation]]:
-    """The profile stage of a two-parameter fit: chi^2 minimised over the narrow parameter (the
-    one whose grid spacing moves the residuals more, by the forward differences ``probes`` at
-    ``cur``, :func:`fd_probes`) by a
+def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float, probes: Sequence[Evaluation],
+            searched: Sequence[tuple[int, float]] = (), narrow: int | None = None
+            ) -> tuple[Evaluation, list[Evaluation], list[tuple[int, float]]]:
+    """The profile stage of a two-parameter fit: chi^2 minimised over the narrow parameter (index
+    ``narrow``, or by default the one whose grid spacing moves the residuals more, by the forward
+    differences ``probes`` at ``cur``, :func:`fd_probes`) by a
     bounded line search over +-1/2 grid spacing, at PROFILE_POINTS values of the broad one over
-    +-1 grid spacing. Returns the best point seen and the points evaluated.
+    +-1 grid spacing. A line an earlier profile of the walk searched, ``searched`` (its narrow
+    parameter's index and the broad one's value), is not searched again: the walk moves by whole
+    held steps, so a profile after a move repeats three or four of the last one's five lines, and
+    a repeat, bracketed around another narrow value, never gave a profile its best point on the
+    development seeds' paper's stories (4711 full size, 9494 and 7979 short; it found points 4-53
+    worse than the first search of that line as often as 1-4 better). Returns the best point seen,
+    the points evaluated and the lines searched (``searched`` with this profile's added).
 
     Two correlated parameters (dry friction T_c against viscous b_m on the weight) make a long
     narrow valley: the local searches stop where they meet it, on a rough floor far along it
     from the minimum (the paper's story of seed 1: chi^2 67.6 at T_c 4 % and b_m 70 % off, where
     the truth's is 1.0); a profile walks the valley's length."""
     u0 = np.array(cur.u)
-    _, gi = cur.total()
-    r0 = cur.vector(ev.rows, gi)
-    moves = [np.linalg.norm(p.vector(ev.rows, gi) - r0) / abs(p.u[j] - u0[j])
-             for j, p in enumerate(probes)]
-    narrow = int(np.argmax(moves))
+    narrow = narrow_param(ev, cur, probes) if narrow is None else narrow
     lo, hi = u_bounds(effect, ev.base)
     held = np.unique(np.clip(u0[1 - narrow] + np.linspace(-spacing, spacing, PROFILE_POINTS), lo[1 - narrow],
                              hi[1 - narrow]))
-    seen = profile_lines(ev, effect, u0, narrow, spacing / 2, held)
-    return min([cur, *seen], key=lambda x: x.total()[0]), seen
+    fresh = [float(v) for v in held
+             if not any(j == narrow and abs(v - w) <= 1e-6 * spacing for j, w in searched)]
+    seen = profile_lines(ev, effect, u0, narrow, spacing / 2, fresh) if fresh else []
+    return min([cur, *seen], key=lambda x: x.total()[0]), seen, [*searched, *((narrow, v) for v in fresh)]
+
+
+def narrow_param(ev: Evaluator, cur: Evaluation, probes: Sequence[Evaluation]) -> int:
+    """The index of the parameter whose unit step (fit coordinates) moves the residuals at ``cur``
+    more, by the forward differences ``probes`` (:func:`fd_probes`)."""
+    _, gi = cur.total()
+    r0 = cur.vector(ev.rows, gi)
+    moves = [np.linalg.norm(p.vector(ev.rows, gi) - r0) / abs(p.u[j] - cur.u[j]) for j, p in enumerate(probes)]
+    return int(np.argmax(moves))
 
 
 def profile_lines(ev: Evaluator, effect: Effect, u0: np.ndarray, narrow: int, half: float,
@@ -120,18 +134,29 @@ def walk_valley(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
     One profile reaches +-1 grid spacing of the broad parameter; on seed 9494's paper's story
     the fit stopped at chi^2 141.2 with T_c 49 % and b_m 217 % off, where the truth's is 1.3.
 
+    When a profile gains nothing, the other parameter is tried as the narrow one (once per walk):
+    off the valley's floor the forward differences can pick the wrong one, where the capped
+    residuals are flat in the narrow parameter (the paper's story of seed 1 at a 1e-3 s model
+    step: b_m narrow, chi^2 117.8 with T_c 39 % off; with T_c narrow the walk went on to 3.6 with
+    T_c 0.0 % off).
+
     Returns (the best point, the points of the profiles it moved through, the forward
     differences at the best point, how many points were evaluated)."""
     seen: list[Evaluation] = []
-    n = 0
-    for _ in range(PROFILE_WALKS):
-        alt, pts = profile(ev, effect, cur, spacing, probes)
+    searched: list[tuple[int, float]] = []
+    n, moves, narrow, other = 0, 0, None, False
+    while moves < PROFILE_WALKS:
+        narrow = narrow_param(ev, cur, probes) if narrow is None else narrow
+        alt, pts, searched = profile(ev, effect, cur, spacing, probes, searched, narrow)
         n += len(pts)
-        if not alt.total()[0] < cur.total()[0] - 1.0:
+        if alt.total()[0] < cur.total()[0] - 1.0:
+            cur, probes, narrow, moves = alt, fd_probes(ev, effect, alt), None, moves + 1
+            seen += pts
+            n += len(probes)
+        elif not other:  # the forward differences' narrow parameter may be the wrong one
+            narrow, other = 1 - narrow, True
+        else:
             break
-        cur, probes = alt, fd_probes(ev, effect, alt)
-        seen += pts
-        n += len(probes)
     return cur, seen, list(probes), n
 
 
