@@ -80,7 +80,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
             :func:`.grammar.candidates`: the catalogue and the cells it generates).
         workers: processes simulating in parallel.
         timestep: rigid-body step of the re-simulations [s] (default: that of
-            :data:`.compare.MODEL_STEPS`, 5e-4 s, with its 5e-5 s rotor sub-step).
+            :data:`.compare.MODEL_STEPS`: the simulator's default, 1e-3 s, with a 5e-5 s rotor sub-step).
         progress: called with a short message at each stage.
     """
     t0 = time.perf_counter()

@@ -45,7 +45,7 @@ FLOORS = {  # feature name or family -> (relative, absolute) model-error floor
 """Model-error floor (relative, absolute in the feature's unit) by feature name, else family.
 Two correct integrators (a 4x finer step, the scipy reference) differ by a pulse in a
 count, a quarter drive period in the first pulse, ~1.5 % in energies (measured at the legacy
-5e-4 s step; the model now runs at :data:`MODEL_STEPS`, and the proof's controls,
+5e-4 s step; the model now runs at :data:`MODEL_STEPS`, 1e-3 s, and the proof's controls,
 ``python experiments/discrepancy_proof.py --mode controls``, check the floors still hold)."""
 GAIN_TOL = 0.05
 """Voltage-gain nuisance range (+-, relative)."""
@@ -119,18 +119,20 @@ def measure(rec: Recording, name: str, index: int = 0) -> Measured:
     return Measured(spec, vf, vf.table())
 
 
-MODEL_STEPS: tuple[float | None, float] = (5e-4, DEFAULT_ROTOR_SUBSTEP)
-"""(rigid-body step, rotor sub-step) [s] the model is re-simulated at: the legacy 5e-4 s rigid
-step with the simulator's default 5e-5 s rotor sub-step (a rigid step of None would take
-:func:`~mgs_mj.sim.simulate.default_timestep`). The synthetic recordings that stand in for
-reality stay at :data:`mgs_mj.diagnose.synth.RECORDING_STEPS` (2.5e-5 s sub-steps; its ``fine``
-and ``reference`` recordings also show the model's rigid-step error). The default 1e-3 s rigid step was tried: the
-true model's chi^2 against the proof's recordings stays as low (2.6 and 7.3 against 1.0 and
-17.4 on the paper's-story cases of seeds 1 (short) and 41, ``python experiments/model_step_check.py``),
-but chi^2 has a narrow valley in T_c (x0.933 or x1.067 costs 30-249) and at 1e-3 s the fit of weight
-Coulomb friction from the viscous baseline missed it: the paper's story of seed 1
-(``tests/diagnose/test_discrepancy_proof.py``) was named detent imbalance, that of seed 41 gave
-T_c 27 % off (``python experiments/discrepancy_proof.py --seed 41``, full size)."""
+MODEL_STEPS: tuple[float | None, float] = (None, DEFAULT_ROTOR_SUBSTEP)
+"""(rigid-body step, rotor sub-step) [s] the model is re-simulated at: the simulator's own
+rigid step (None: :func:`~mgs_mj.sim.simulate.default_timestep`, 1e-3 s) with its default 5e-5 s
+rotor sub-step, 1.5x cheaper a run than the legacy 5e-4 s rigid step the diagnosis used before
+session 19. The synthetic recordings that stand in for reality stay at
+:data:`mgs_mj.diagnose.synth.RECORDING_STEPS` (5e-4 s, 2.5e-5 s sub-steps; ``fine`` 4x finer,
+or the scipy reference), so the model's rigid-step error shows against every recording. The true
+model's chi^2 stays as low at 1e-3 s (2.6 against 1.0 at 5e-4 s on the paper's story of seed 1,
+``python experiments/model_step_check.py --seed 1 --short``; 4.0 against 8.5 on development seed
+4711's, full size), but chi^2 has a narrow valley in T_c (x0.933 or x1.067 costs 30-249): the
+1e-3 s step was first rejected (session 7, again in 18) because the fit of weight Coulomb friction
+from the viscous baseline stopped off that valley's floor (seed 1 named detent imbalance, seed 41
+T_c 27 % off). The valley walk's profile with the other narrow parameter
+(:func:`.local.walk_valley`) reaches it (seed 1: T_c 0.0 % off)."""
 NEGLIGIBLE_TAU_S = 6e-6
 """A coil time constant L / (R_c + R_l) below this is simulated as L = 0 (phase lag < 0.04 rad
 at the 1 kHz peak); above it the rotor sub-step is kept below tau / 1.5 (RK4 stability)."""

@@ -36,8 +36,8 @@ RECORDING_STEPS = (5e-4, 2.5e-5)
 """(rigid-body step, rotor sub-step) [s] of the ``default`` synthetic recording (``fine``: both
 / 4): the simulator's legacy step. A recording stands in for reality and the model for the
 simulator, so they are set apart: the diagnosis simulates its models at
-:data:`mgs_mj.diagnose.compare.MODEL_STEPS` (the same rigid step, twice the rotor sub-step).
-The model's rigid-step error shows only against the ``fine`` and ``reference`` recordings."""
+:data:`mgs_mj.diagnose.compare.MODEL_STEPS` (the simulator's default 1e-3 s rigid step, twice
+this sub-step), so the model's rigid-step error shows against every recording."""
 
 
 @dataclasses.dataclass(frozen=True)
