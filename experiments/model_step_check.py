@@ -29,7 +29,8 @@ from mgs_mj.params import Params  # noqa: E402
 
 STEPS = ((None, 5e-5), (5e-4, 5e-5), (5e-4, 2.5e-5))
 """(rigid step [s] or None for the simulator's default, rotor sub-step [s]) compared: the
-default step, the legacy rigid step with the default sub-step, the legacy step."""
+default step (the diagnosis's MODEL_STEPS since session 19), the legacy rigid step with the
+default sub-step (the diagnosis's before), the legacy step."""
 
 
 def main() -> int:
