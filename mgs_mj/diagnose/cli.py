@@ -1,7 +1,7 @@
 """``mgs-mj diagnose`` and ``mgs-mj effects``: thin command-line front ends.
 
     mgs-mj diagnose REC_DIR [REC_DIR ...] [--baseline hybrid|viscous|PARAMS.json]
-                    [--json OUT.json] [--report OUT_DIR] [--workers N]
+                    [--json OUT.json] [--report OUT_DIR] [--workers N] [--timestep S]
     mgs-mj effects
 """
 
@@ -27,6 +27,8 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
     d.add_argument("--report", type=Path, help="write report.html (with plots) and diagnosis.json into this directory")
     d.add_argument("--workers", type=int, default=1, help="simulation processes (1)")
     d.add_argument("--effects", help="comma-separated catalogue ids to consider (default: all; see mgs-mj effects)")
+    d.add_argument("--timestep", type=float, help="rigid-body step [s] of the model's re-simulations (default: the "
+                   "simulator's, 1e-3 s; 5e-4 s costs 1.5x more a run and shows less of the model's step error)")
     d.add_argument("--quiet", action="store_true", help="no progress messages")
     d.set_defaults(func=_cmd_diagnose)
     e = sub.add_parser("effects", help="list the candidate left-out effects (the catalogue and the effect grammar)")
@@ -46,6 +48,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.timestep is not None and not 0 < args.timestep <= 0.01:
+        raise ValueError(f"--timestep must be a step in seconds in (0, 0.01], got {args.timestep:g}")
     baseline = args.baseline
     if baseline not in ("hybrid", "viscous") and not Path(baseline).is_file():
         raise ValueError(f"--baseline must be hybrid, viscous or a parameter JSON file; {baseline!r} is none")
@@ -58,7 +62,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"  {msg}", file=sys.stderr, flush=True)
 
-    d = diagnose(args.recordings, baseline, effects=effects, workers=args.workers, progress=say)
+    d = diagnose(args.recordings, baseline, effects=effects, workers=args.workers, timestep=args.timestep,
+                 progress=say)
     for r in d.rejected:
         print(f"mgs-mj: warning: {r.name} not used: {r.reason}", file=sys.stderr)
     print(format_diagnosis(d))

@@ -64,7 +64,8 @@ def test_a_malformed_recording_is_a_one_line_error_naming_file_and_field(rec_dir
 
 
 @pytest.mark.parametrize("args, word", [(["--baseline", "stiff"], "--baseline"), (["--workers", "0"], "--workers"),
-                                        (["--effects", "gremlins"], "gremlins")])
+                                        (["--effects", "gremlins"], "gremlins"), (["--timestep=-1e-3"], "--timestep"),
+                                        (["--timestep", "nan"], "--timestep")])
 def test_bad_options_are_one_line_errors(rec_dirs, args, word, capsys):
     assert main(["diagnose", rec_dirs[0], *args]) == 2
     assert word in capsys.readouterr().err
@@ -73,3 +74,18 @@ def test_bad_options_are_one_line_errors(rec_dirs, args, word, capsys):
 def test_a_missing_directory_is_an_error(tmp_path, capsys):
     assert main(["diagnose", str(tmp_path / "nope")]) == 2
     assert "nope" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, step", [([], None), (["--timestep", "5e-4"], 5e-4)])
+def test_the_timestep_reaches_the_diagnosis(rec_dirs, args, step, monkeypatch, capsys):
+    import mgs_mj.diagnose as diagnose_module
+
+    seen = {}
+
+    def stop(*a, **kw):
+        seen.update(kw)
+        raise ValueError("stopped before simulating")
+
+    monkeypatch.setattr(diagnose_module, "diagnose", stop)
+    assert main(["diagnose", rec_dirs[0], *args, "--quiet"]) == 2
+    assert seen["timestep"] == step
