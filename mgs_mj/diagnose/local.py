@@ -75,8 +75,9 @@ def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float, prob
     parameter's index and the broad one's value), is not searched again: the walk moves by whole
     held steps, so a profile after a move repeats three or four of the last one's five lines, and
     a repeat, bracketed around another narrow value, never gave a profile its best point on the
-    development seeds' paper's stories (4711 full size, 9494 and 7979 short; it found points 4-53
-    worse than the first search of that line as often as 1-4 better). Returns the best point seen,
+    development seeds' paper's stories (4711 full size and leave-one-out, 9494 and 7979 short: of
+    15 repeated lines 10 ended worse than the line's first search, by 3.6-53, and 5 better, by
+    1.2-46, none below the profile's best). Returns the best point seen,
     the points evaluated and the lines searched (``searched`` with this profile's added).
 
     Two correlated parameters (dry friction T_c against viscous b_m on the weight) make a long
