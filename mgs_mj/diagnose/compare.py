@@ -132,11 +132,11 @@ model's chi^2 stays as low at 1e-3 s (2.6 against 1.0 at 5e-4 s on the paper's s
 1e-3 s step was first rejected (session 7, again in 18) because the fit of weight Coulomb friction
 from the viscous baseline stopped off that valley's floor (seed 1 named detent imbalance, seed 41
 T_c 27 % off). The valley walk's profile with the other narrow parameter
-(:func:`.local.walk_valley`) reaches it (seed 1: T_c 0.0 % off). The price: on strongly excited
-recordings the step error itself shows (seed 5309's pair case 4, recordings at 5e-4 s: the
-truth's chi^2 73.9 at 1e-3 s against 0.2 at 5e-4 s; the blind proof left that pair
-``unexplained``, README "Session 19"); ``diagnose(timestep=5e-4)`` or ``mgs-mj diagnose
---timestep 5e-4`` keeps the legacy step."""
+(:func:`.local.walk_valley`) reaches it (seed 1: T_c 0.0 % off, ``python experiments/valley_check.py``).
+The price: on strongly excited recordings the step error itself shows (seed 5309's pair case 4,
+recordings at 5e-4 s: the truth's chi^2 73.9 at 1e-3 s against 0.2 at 5e-4 s; the blind proof
+left that pair ``unexplained``, README "Session 19"); ``diagnose(timestep=5e-4)`` or ``mgs-mj
+diagnose --timestep 5e-4`` keeps the legacy step."""
 NEGLIGIBLE_TAU_S = 6e-6
 """A coil time constant L / (R_c + R_l) below this is simulated as L = 0 (phase lag < 0.04 rad
 at the 1 kHz peak); above it the rotor sub-step is kept below tau / 1.5 (RK4 stability)."""

@@ -75,9 +75,9 @@ def profile(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float, prob
     parameter's index and the broad one's value), is not searched again: the walk moves by whole
     held steps, so a profile after a move repeats three or four of the last one's five lines, and
     a repeat, bracketed around another narrow value, never gave a profile its best point on the
-    development seeds' paper's stories (4711 full size and leave-one-out, 9494 and 7979 short: of
-    15 repeated lines 10 ended worse than the line's first search, by 3.6-53, and 5 better, by
-    1.2-46, none below the profile's best). Returns the best point seen,
+    development seeds' paper's stories (a one-off count on 4711 full size and leave-one-out, 9494
+    and 7979 short: of 15 repeated lines 10 ended worse than the line's first search, by 3.6-53,
+    and 5 better, by 1.2-46, none below the profile's best). Returns the best point seen,
     the points evaluated and the lines searched (``searched`` with this profile's added).
 
     Two correlated parameters (dry friction T_c against viscous b_m on the weight) make a long
@@ -138,8 +138,8 @@ def walk_valley(ev: Evaluator, effect: Effect, cur: Evaluation, spacing: float,
     When a profile gains nothing, the other parameter is tried as the narrow one (once per walk):
     off the valley's floor the forward differences can pick the wrong one, where the capped
     residuals are flat in the narrow parameter (the paper's story of seed 1 at a 1e-3 s model
-    step: b_m narrow, chi^2 117.8 with T_c 39 % off; with T_c narrow the walk went on to 3.6 with
-    T_c 0.0 % off).
+    step, a one-off of the code before: b_m narrow, chi^2 117.8 with T_c 39 % off; with T_c
+    narrow the walk goes on to 3.6 with T_c 0.0 % off, ``python experiments/valley_check.py``).
 
     Returns (the best point, the points of the profiles it moved through, the forward
     differences at the best point, how many points were evaluated)."""

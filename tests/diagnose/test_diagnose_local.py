@@ -82,7 +82,7 @@ def test_a_walk_searches_each_line_once():
     spacing = grid_spacing(effect, ev.base)
     far = B_STAR + 2.3 * spacing
     stuck = ev.one(None, {}, (C - 0.5 * far, far))
-    best, _, _, n = walk_valley(ev, effect, stuck, spacing, fd_probes(ev, effect, stuck))
+    best, _, _, _ = walk_valley(ev, effect, stuck, spacing, fd_probes(ev, effect, stuck))
     per_value: dict[float, int] = {}
     for u in seen_u:
         key = round((u[1] - far) / spacing * 2, 6)  # in held steps from the start
