@@ -216,10 +216,10 @@ def case_spec(seed: int, index: int, short: bool = False, mode: str = "single") 
 def _spec_key(spec: dict) -> str:
     """The key a saved case is reused under: its spec and the steps of the model runs and of the
     synthetic recordings (a case saved at other steps is run again)."""
-    from mgs_mj.diagnose.compare import MODEL_STEPS
+    from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS
     from mgs_mj.diagnose.synth import RECORDING_STEPS
 
-    steps = {"model_steps": MODEL_STEPS, "recording_steps": RECORDING_STEPS}
+    steps = {"model_steps": MODEL_STEPS, "fine_steps": FINE_STEPS, "recording_steps": RECORDING_STEPS}
     return hashlib.sha256(json.dumps({**spec, **steps}, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -375,6 +375,7 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "ambiguous_with": [r["id"] for r in doc["ambiguous_with"]],
             "form_rivals": [r["id"] for r in doc["ambiguous_with"] if r["rival_form"]], "groups": groups(doc),
             "diagnose_s": doc["wall_s"], "diagnose_cpu_s": cpu, "generate_s": t_gen, "n_runs": doc["n_runs"],
+            "model_steps": doc["model_steps_s"],
             "integrators_used": used,
             "n_recordings": len(spec["conditions"]),
             "recording_s": sum(c["duration_s"] for c in spec["conditions"])}
@@ -535,6 +536,10 @@ def _cost(results: list[dict]) -> list[str]:
         lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
                      f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
     lines.append(f"simulations per case: median {np.median(sims):.0f}, max {max(sims)}")
+    twice = [r for r in results if len(r.get("model_steps", [])) > 1]
+    if twice:
+        lines.append(f"searched again at the finer step (nothing explained at the first): {len(twice)} of "
+                     f"{len(results)} cases, median {np.median([r['diagnose_s'] for r in twice]):.0f} s")
     return lines + ([_by_mode(results, modes, "n_runs", "")] if several else [])
 
 

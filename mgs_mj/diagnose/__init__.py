@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import MODEL_STEPS, Measured, describe_location, locate, measure
+from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS, Measured, describe_location, locate, measure
 from mgs_mj.diagnose.effects import Effect
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select, within_floor
@@ -40,11 +40,19 @@ from mgs_mj.diagnose.limits import limit_search
 from mgs_mj.diagnose.nextexp import next_experiment
 from mgs_mj.diagnose.second import Second, best_pair, joint_errors
 from mgs_mj.diagnose.stationarity import Stationarity, time_split
-from mgs_mj.diagnose.verdict import Diagnosis, fit_metrics, fit_residuals, fmt_params, make_diagnosis, param_doc
+from mgs_mj.diagnose.verdict import (
+    Diagnosis,
+    fit_metrics,
+    fit_residuals,
+    fmt_params,
+    make_diagnosis,
+    param_doc,
+    unexplained,
+)
 from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
 
-__all__ = ["Diagnosis", "Search", "diagnose", "baseline_params", "search_candidates"]
+__all__ = ["Diagnosis", "Search", "diagnose", "baseline_params", "search_at", "search_candidates"]
 
 
 def search_candidates(measured: Sequence[Measured], base: Params,
@@ -80,7 +88,10 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
             :func:`.grammar.candidates`: the catalogue and the cells it generates).
         workers: processes simulating in parallel.
         timestep: rigid-body step of the re-simulations [s] (default: that of
-            :data:`.compare.MODEL_STEPS`: the simulator's default, 1e-3 s, with a 5e-5 s rotor sub-step).
+            :data:`.compare.MODEL_STEPS`: the simulator's default, 1e-3 s, with a 5e-5 s rotor sub-step;
+            when nothing explains the misfit at it, the search is repeated at
+            :data:`.compare.FINE_STEPS`, 5e-4 s, before the verdict "unexplained"; a step given
+            here is the only one searched at).
         progress: called with a short message at each stage.
     """
     t0 = time.perf_counter()
@@ -97,12 +108,32 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     desc = base.damping if str(baseline) in ("hybrid", "viscous") else str(baseline)
     say(f"baseline ({desc}) on {len(measured)} recordings")
     steps = MODEL_STEPS if timestep is None else (timestep, min(timestep, MODEL_STEPS[1]))
-    with Evaluator(measured, base, workers=workers, steps=steps) as ev:
-        found = search(ev, cands, base, say)
+    found = search_at(measured, base, cands, workers, steps, say)
+    if timestep is None and unexplained(found):  # the model's step error must not be what is left
+        say(f"nothing explains the misfit at the {_step_words(steps)} step: searching again at {FINE_STEPS[0]:g} s")
+        coarse = found
+        steps = FINE_STEPS
+        found = search_at(measured, base, cands, workers, steps, say)
+        found.n_runs += coarse.n_runs
+        found.model_steps = [*coarse.model_steps, *found.model_steps]
     say("time-split test (first halves against second halves)")
     found.stationarity = time_split(measured, [r for _, r in accepted], (found.explained or found.base_eval).model,
                                     steps)
     return make_diagnosis(found, desc, base, measured, [r for _, r in accepted], rejected, time.perf_counter() - t0)
+
+
+def _step_words(steps: tuple[float | None, float]) -> str:
+    return "simulator's default" if steps[0] is None else f"{steps[0]:g} s"
+
+
+def search_at(measured: Sequence[Measured], base: Params, cands: Sequence[Effect], workers: int,
+              steps: tuple[float | None, float], say: Callable[[str], None]) -> Search:
+    """:func:`search` with the model re-simulated at ``steps`` ((rigid step or None for the
+    simulator's default, rotor sub-step) [s]) on ``workers`` processes."""
+    with Evaluator(measured, base, workers=workers, steps=steps) as ev:
+        found = search(ev, cands, base, say)
+    found.model_steps = [steps]
+    return found
 
 
 @dataclasses.dataclass
@@ -113,7 +144,10 @@ class Search:
     second effect on top of the first (:mod:`.second`), and the named effects' rival forms at
     their places (:mod:`.forms`); ``explained`` is the whole
     explanation's evaluation (None without a winner) and ``stationarity`` the time-split
-    test (:mod:`.stationarity`, run by :func:`diagnose`) of it, or of the baseline without one."""
+    test (:mod:`.stationarity`, run by :func:`diagnose`) of it, or of the baseline without one;
+    ``model_steps`` the (rigid step, rotor sub-step) pairs [s] searched at, in order (the last
+    gave this search: :data:`.compare.FINE_STEPS` after a first search that explained nothing),
+    and ``n_runs`` the simulations of all of them."""
 
     base_eval: Evaluation
     chi2_0: float
@@ -131,6 +165,7 @@ class Search:
     explained: Evaluation | None = None
     stationarity: Stationarity | None = None
     form_rivals: list[FormRival] = dataclasses.field(default_factory=list)
+    model_steps: list[tuple[float | None, float]] = dataclasses.field(default_factory=list)
 
 
 def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], None]) -> Search:

@@ -136,7 +136,14 @@ T_c 27 % off). The valley walk's profile with the other narrow parameter
 The price: on strongly excited recordings the step error itself shows (seed 5309's pair case 4,
 recordings at 5e-4 s: the truth's chi^2 73.9 at 1e-3 s against 0.2 at 5e-4 s; the blind proof
 left that pair ``unexplained``, README "Session 19"); ``diagnose(timestep=5e-4)`` or ``mgs-mj
-diagnose --timestep 5e-4`` keeps the legacy step."""
+diagnose --timestep 5e-4`` keeps the legacy step, and a search that explains nothing at this step
+is repeated at :data:`FINE_STEPS` (:func:`mgs_mj.diagnose.diagnose`)."""
+FINE_STEPS: tuple[float, float] = (5e-4, DEFAULT_ROTOR_SUBSTEP)
+"""(rigid-body step, rotor sub-step) [s] of the second search: when the search at
+:data:`MODEL_STEPS` leaves the baseline's misfit unexplained (no explanation within the noise
+floor), the diagnosis searches again at half the rigid step before it says "unexplained", so
+that the model's own step error is never what is left unexplained (the step the diagnosis
+used before session 19; the verdict, its runs and its steps come from the second search)."""
 NEGLIGIBLE_TAU_S = 6e-6
 """A coil time constant L / (R_c + R_l) below this is simulated as L = 0 (phase lag < 0.04 rad
 at the 1 kHz peak); above it the rotor sub-step is kept below tau / 1.5 (RK4 stability)."""

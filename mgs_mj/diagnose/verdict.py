@@ -66,6 +66,8 @@ class Diagnosis:
         stationarity: the time-split test (:mod:`.stationarity`) of the explanation, or of the
             baseline when nothing was named (only the baseline's changes the verdict: a baseline
             that fits as a whole but not half by half is "unexplained"; docs/diagnosis.md).
+        model_steps: the (rigid step, rotor sub-step) pairs [s] the model was re-simulated at, in
+            the order searched (rigid None: the simulator's default); the verdict is the last's.
     """
 
     verdict: str
@@ -95,6 +97,7 @@ class Diagnosis:
     next_experiment: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     closest: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     stationarity: dict[str, Any] | None = None
+    model_steps: list[tuple[float | None, float]] = dataclasses.field(default_factory=list)
 
     @property
     def ambiguous(self) -> bool:
@@ -131,6 +134,7 @@ class Diagnosis:
             "thresholds": {"detect_min_dchi2": DETECT_MIN_DCHI2, "holdout_min_gain": HOLDOUT_MIN_GAIN,
                            "ambiguous_dchi2": AMBIGUOUS_DCHI2},
             "wall_s": self.wall_s, "n_runs": self.n_runs,
+            "model_steps_s": [{"rigid": r, "rotor_substep": sub} for r, sub in self.model_steps],
         }
         return json_safe(doc)
 
@@ -243,6 +247,23 @@ def explanation_misfit(found) -> tuple[float, float]:
     return (w.chi2, w.prior) if s is None else s.misfit(w)
 
 
+def unexplained(found) -> bool:
+    """Whether the search leaves the baseline's misfit unexplained: the baseline misfits beyond
+    the noise floor and no effect was named, or the explanation named does not fit within the
+    floor (the verdict "unexplained" before the time-split test, :func:`make_diagnosis`)."""
+    w = found.selection.winner
+    return not within_noise(found) and (w is None or not within_floor(*explanation_misfit(found), found.n))
+
+
+def _steps_sentence(found) -> str:
+    """" Searched at ...": the rigid steps searched, when there was more than one (else "")."""
+    if len(found.model_steps) < 2:
+        return ""
+    words = ["the simulator's default step" if s is None else f"{s:g} s" for s, _ in found.model_steps]
+    return (f" The model was re-simulated at {words[0]}, where nothing explained the misfit, and the search "
+            f"was repeated at {' and '.join(words[1:])}, which this verdict comes from.")
+
+
 def _no_effect_sentence(found, desc: str, n_recordings: int) -> str:
     """The explanation of a "none" verdict (the baseline fits) or an "unexplained" one (it
     misfits and nothing tried explains it: where, how much, and what came closest)."""
@@ -345,14 +366,23 @@ def _second_doc(second, first: Fit) -> dict[str, Any] | None:
 
 
 def make_diagnosis(found, desc: str, base: Params, measured: list[Measured], recordings: list[Recording],
-            rejected: list[Rejected], wall_s: float) -> Diagnosis:
-    """The :class:`Diagnosis` of a finished search, with its explanation."""
+                   rejected: list[Rejected], wall_s: float) -> Diagnosis:
+    """The :class:`Diagnosis` of a finished search, with its explanation (which says so when the
+    search was repeated at a finer step, :func:`_steps_sentence`)."""
+    d = _diagnosis(found, desc, base, measured, recordings, rejected, wall_s)
+    d.explanation += _steps_sentence(found)
+    return d
+
+
+def _diagnosis(found, desc: str, base: Params, measured: list[Measured], recordings: list[Recording],
+               rejected: list[Rejected], wall_s: float) -> Diagnosis:
     runners, screened = _runners_doc(found, base), _screened_doc(found)
     common = dict(located=found.located, before=found.before, runners_up=runners, screened=screened,
                   rejected=rejected, measured=measured, recordings=recordings, base_eval=found.base_eval,
                   baseline=desc, base_params=base, wall_s=wall_s, n_runs=found.n_runs,
                   detection_limits=found.limits, next_experiment=found.next_experiment,
-                  stationarity=found.stationarity.to_json() if found.stationarity else None)
+                  stationarity=found.stationarity.to_json() if found.stationarity else None,
+                  model_steps=list(found.model_steps))
     w, n = found.selection.winner, found.n
     drifts = found.stationarity is not None and not found.stationarity.passed
     if w is None and within_noise(found) and drifts:

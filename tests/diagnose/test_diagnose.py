@@ -5,6 +5,7 @@ import json
 import pytest
 
 from mgs_mj.diagnose import baseline_params, diagnose
+from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS
 from mgs_mj.diagnose.synth import Condition, make_recording
 from mgs_mj.params import Params, ParamsError
 
@@ -24,6 +25,7 @@ def test_recordings_from_a_finer_integrator_are_not_missing_physics():
     assert KEYS <= set(doc)
     json.dumps(doc, allow_nan=False)  # strict JSON
     assert doc["recordings"][0]["voltage_noise_V"] == pytest.approx(0.01, rel=0.1)
+    assert doc["model_steps_s"] == [{"rigid": None, "rotor_substep": MODEL_STEPS[1]}]  # searched once
 
 
 def test_a_hidden_effect_is_named_fitted_and_validated():
@@ -68,6 +70,12 @@ def test_a_misfit_nothing_tried_explains_is_unexplained_not_none():
     assert doc["before"]["chi2"] > 3 * doc["before"]["n_features"]  # a clear misfit
     assert d.explanation.startswith("Unexplained misfit") and "No missing physics" not in d.explanation
     assert "closest" in d.explanation and "mostly in" in d.explanation
+    # nothing explained it at the default step, so the search was repeated at the finer one
+    assert doc["model_steps_s"] == [{"rigid": r, "rotor_substep": sub} for r, sub in (MODEL_STEPS, FINE_STEPS)]
+    assert "repeated at 0.0005 s" in d.explanation
+    again = diagnose(recs, "hybrid", effects=["weight_viscous"], timestep=FINE_STEPS[0])
+    assert again.verdict == "unexplained" and again.model_steps == [FINE_STEPS]  # a step given: that one only
+    assert again.n_runs < d.n_runs  # the repeated search's runs are counted with the first's
 
 
 def test_a_new_term_beats_a_change_of_a_measured_quantity_and_the_report_says_why():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mgs_mj.diagnose import Search
+from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS
 from mgs_mj.diagnose.effects import Model
 from mgs_mj.diagnose.evaluate import Evaluation
 from mgs_mj.diagnose.fit import AMBIGUOUS_DCHI2, Fit, penalised, select
@@ -16,7 +17,7 @@ from mgs_mj.diagnose.grammar import by_id
 from mgs_mj.diagnose.priors import prior_penalty
 from mgs_mj.diagnose.report import headline
 from mgs_mj.diagnose.second import Second
-from mgs_mj.diagnose.verdict import make_diagnosis
+from mgs_mj.diagnose.verdict import make_diagnosis, unexplained
 from mgs_mj.params import Params
 
 N = 100
@@ -30,13 +31,32 @@ def _fake(effect_id, chi2, held_out=100.0):
                held_out_gain=held_out)
 
 
+def _search(fits, chi2_0=300.0, proposals=(), second=None, form_rivals=()):
+    ev0 = Evaluation({}, (), Model(Params.nominal()), [], [])
+    return Search(ev0, chi2_0, N, {"summary": "the pulse waveform"}, [], fits, select(fits, chi2_0, N),
+                  {"chi2": chi2_0}, {"chi2": min((f.chi2 for f in fits), default=chi2_0)}, 0,
+                  next_experiment=list(proposals), second=second, form_rivals=list(form_rivals))
+
+
 def _diagnosis(fits, chi2_0=300.0, proposals=(), second=None, form_rivals=()):
-    base = Params.nominal()
-    ev0 = Evaluation({}, (), Model(base), [], [])
-    found = Search(ev0, chi2_0, N, {"summary": "the pulse waveform"}, [], fits, select(fits, chi2_0, N),
-                   {"chi2": chi2_0}, {"chi2": min(f.chi2 for f in fits)}, 0, next_experiment=list(proposals),
-                   second=second, form_rivals=list(form_rivals))
-    return make_diagnosis(found, "hybrid", base, [], [], [], 0.0)
+    return make_diagnosis(_search(fits, chi2_0, proposals, second, form_rivals), "hybrid", Params.nominal(),
+                          [], [], [], 0.0)
+
+
+@pytest.mark.parametrize("chi2_0, chi2, verdict", [(90.0, None, "none"), (300.0, None, "unexplained"),
+                                                   (300.0, 30.0, "missing_physics"), (300.0, 250.0, "unexplained")])
+def test_the_search_is_repeated_exactly_when_its_verdict_would_be_unexplained(chi2_0, chi2, verdict):
+    """:func:`.verdict.unexplained` (the trigger of the search at the finer step) agrees with the
+    verdict: a baseline within the noise floor, an effect that fits within it, or neither."""
+    fits = [] if chi2 is None else [_fake("rotor_quadratic_drag", chi2)]
+    found = _search(fits, chi2_0)
+    d = make_diagnosis(found, "hybrid", Params.nominal(), [], [], [], 0.0)
+    assert d.verdict == verdict and unexplained(found) == (verdict == "unexplained")
+    assert "repeated at" not in d.explanation and d.to_json()["model_steps_s"] == []
+    found.model_steps = [MODEL_STEPS, FINE_STEPS]
+    d = make_diagnosis(found, "hybrid", Params.nominal(), [], [], [], 0.0)
+    assert d.explanation.endswith("the search was repeated at 0.0005 s, which this verdict comes from.")
+    assert d.model_steps == [MODEL_STEPS, FINE_STEPS]
 
 
 def test_a_rival_within_the_margin_makes_the_verdict_ambiguous_and_says_so():
