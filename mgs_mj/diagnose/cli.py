@@ -28,7 +28,8 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
     d.add_argument("--workers", type=int, default=1, help="simulation processes (1)")
     d.add_argument("--effects", help="comma-separated catalogue ids to consider (default: all; see mgs-mj effects)")
     d.add_argument("--timestep", type=float, help="rigid-body step [s] of the model's re-simulations (default: the "
-                   "simulator's, 1e-3 s; 5e-4 s costs 1.5x more a run and shows less of the model's step error)")
+                   "simulator's, 1e-3 s, and 5e-4 s again when nothing explains the misfit at it; a step given "
+                   "is the only one searched: 5e-4 s costs 1.5x more a run and shows less of the model's step error)")
     d.add_argument("--quiet", action="store_true", help="no progress messages")
     d.set_defaults(func=_cmd_diagnose)
     e = sub.add_parser("effects", help="list the candidate left-out effects (the catalogue and the effect grammar)")
