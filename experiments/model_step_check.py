@@ -22,15 +22,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import discrepancy_proof as proof  # noqa: E402
 
-from mgs_mj.diagnose.compare import MODEL_STEPS  # noqa: E402
+from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS  # noqa: E402
 from mgs_mj.diagnose.effects import Model  # noqa: E402
 from mgs_mj.diagnose.evaluate import Evaluator  # noqa: E402
 from mgs_mj.params import Params  # noqa: E402
 
-STEPS = ((None, 5e-5), (5e-4, 5e-5), (5e-4, 2.5e-5))
+STEPS = (MODEL_STEPS, FINE_STEPS, (5e-4, 2.5e-5))
 """(rigid step [s] or None for the simulator's default, rotor sub-step [s]) compared: the
 default step (the diagnosis's MODEL_STEPS since session 19), the legacy rigid step with the
-default sub-step (the diagnosis's before), the legacy step."""
+default sub-step (FINE_STEPS: the diagnosis's before session 19, and its second search since
+session 20), the legacy step."""
 
 
 def main() -> int:
@@ -48,7 +49,7 @@ def main() -> int:
     measured, used = proof.measured_case(spec)
     print(f"{args.mode} case {args.index} of seed {args.seed} ({'short' if args.short else 'full'}): {spec['kind']}, "
           f"hidden {hidden}, {len(measured)} recordings made by {sorted(set(used))}; the diagnosis runs at "
-          f"{MODEL_STEPS}")
+          f"{MODEL_STEPS}, then at {FINE_STEPS} when nothing explains the misfit")
     for steps in STEPS:
         with Evaluator(measured, Params.nominal(spec["baseline"]), steps=steps) as ev:
             cells = []
