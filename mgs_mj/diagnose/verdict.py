@@ -256,7 +256,8 @@ def unexplained(found) -> bool:
 
 
 def _steps_sentence(found) -> str:
-    """" Searched at ...": the rigid steps searched, when there was more than one (else "")."""
+    """The sentence that says the search was repeated at a finer step, naming the rigid steps
+    searched (:func:`mgs_mj.diagnose.diagnose`), when there was more than one (else "")."""
     if len(found.model_steps) < 2:
         return ""
     words = ["the simulator's default step" if s is None else f"{s:g} s" for s, _ in found.model_steps]
