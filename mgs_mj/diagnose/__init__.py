@@ -29,7 +29,15 @@ from typing import Any
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS, Measured, describe_location, locate, measure
+from mgs_mj.diagnose.compare import (
+    FINE_STEPS,
+    MODEL_STEPS,
+    Measured,
+    describe_location,
+    locate,
+    measure,
+    step_words,
+)
 from mgs_mj.diagnose.effects import Effect
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select, within_floor
@@ -110,7 +118,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     steps = MODEL_STEPS if timestep is None else (timestep, min(timestep, MODEL_STEPS[1]))
     found = search_at(measured, base, cands, workers, steps, say)
     if timestep is None and unexplained(found):  # the model's step error must not be what is left
-        say(f"nothing explains the misfit at the {_step_words(steps)} step: searching again at {FINE_STEPS[0]:g} s")
+        say(f"nothing explains the misfit at {step_words(steps[0])}: searching again at {step_words(FINE_STEPS[0])}")
         coarse = found
         steps = FINE_STEPS
         found = search_at(measured, base, cands, workers, steps, say)
@@ -122,18 +130,12 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     return make_diagnosis(found, desc, base, measured, [r for _, r in accepted], rejected, time.perf_counter() - t0)
 
 
-def _step_words(steps: tuple[float | None, float]) -> str:
-    return "simulator's default" if steps[0] is None else f"{steps[0]:g} s"
-
-
 def search_at(measured: Sequence[Measured], base: Params, cands: Sequence[Effect], workers: int,
               steps: tuple[float | None, float], say: Callable[[str], None]) -> Search:
     """:func:`search` with the model re-simulated at ``steps`` ((rigid step or None for the
     simulator's default, rotor sub-step) [s]) on ``workers`` processes."""
     with Evaluator(measured, base, workers=workers, steps=steps) as ev:
-        found = search(ev, cands, base, say)
-    found.model_steps = [steps]
-    return found
+        return search(ev, cands, base, say)
 
 
 @dataclasses.dataclass
@@ -210,7 +212,7 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
         after["located"] = locate(fit_residuals(last, ev), specs)
     proposals = _proposals(ev, sel, forms, last, say)
     return Search(base_eval, chi2_0, n, loc, screens, fits, sel, fit_metrics(base_eval, ev), after, ev.n_runs, limits,
-                  second, proposals, last, form_rivals=forms)
+                  second, proposals, last, form_rivals=forms, model_steps=[ev.steps])
 
 
 def _proposals(ev: Evaluator, sel, forms: Sequence[FormRival], explained: Evaluation | None,

@@ -144,6 +144,13 @@ FINE_STEPS: tuple[float, float] = (5e-4, DEFAULT_ROTOR_SUBSTEP)
 floor), the diagnosis searches again at half the rigid step before it says "unexplained", so
 that the model's own step error is never what is left unexplained (the step the diagnosis
 used before session 19; the verdict, its runs and its steps come from the second search)."""
+
+
+def step_words(rigid_s: float | None) -> str:
+    """A rigid step [s] in words: "the simulator's default step" for None, else e.g. "0.0005 s"."""
+    return "the simulator's default step" if rigid_s is None else f"{rigid_s:g} s"
+
+
 NEGLIGIBLE_TAU_S = 6e-6
 """A coil time constant L / (R_c + R_l) below this is simulated as L = 0 (phase lag < 0.04 rad
 at the 1 kHz peak); above it the rotor sub-step is kept below tau / 1.5 (RK4 stability)."""

@@ -8,7 +8,7 @@ import dataclasses
 import math
 from typing import Any
 
-from mgs_mj.diagnose.compare import GAIN_GRID, Measured, residuals
+from mgs_mj.diagnose.compare import GAIN_GRID, Measured, residuals, step_words
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
 from mgs_mj.diagnose.fit import (
     AMBIGUOUS_DCHI2,
@@ -260,7 +260,7 @@ def _steps_sentence(found) -> str:
     searched (:func:`mgs_mj.diagnose.diagnose`), when there was more than one (else "")."""
     if len(found.model_steps) < 2:
         return ""
-    words = ["the simulator's default step" if s is None else f"{s:g} s" for s, _ in found.model_steps]
+    words = [step_words(rigid) for rigid, _ in found.model_steps]
     return (f" The model was re-simulated at {words[0]}, where nothing explained the misfit, and the search "
             f"was repeated at {' and '.join(words[1:])}, which this verdict comes from.")
 
