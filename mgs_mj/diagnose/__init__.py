@@ -98,8 +98,10 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         timestep: rigid-body step of the re-simulations [s] (default: that of
             :data:`.compare.MODEL_STEPS`: the simulator's default, 1e-3 s, with a 5e-5 s rotor sub-step;
             when nothing explains the misfit at it, the search is repeated at
-            :data:`.compare.FINE_STEPS`, 5e-4 s, before the verdict "unexplained"; a step given
-            here is the only one searched at).
+            :data:`.compare.FINE_STEPS`, 5e-4 s, before the verdict "unexplained", and a first
+            effect that leaves more misfit than a true single effect is re-simulated there before a
+            second effect is looked for, :func:`.second.step_error`; a step given here is the only
+            one simulated at).
         progress: called with a short message at each stage.
     """
     t0 = time.perf_counter()
@@ -116,7 +118,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
     desc = base.damping if str(baseline) in ("hybrid", "viscous") else str(baseline)
     say(f"baseline ({desc}) on {len(measured)} recordings")
     steps = MODEL_STEPS if timestep is None else (timestep, min(timestep, MODEL_STEPS[1]))
-    found = search_at(measured, base, cands, workers, steps, say)
+    found = search_at(measured, base, cands, workers, steps, say, finer=FINE_STEPS if timestep is None else None)
     if timestep is None and unexplained(found):  # the model's step error must not be what is left
         say(f"nothing explains the misfit at {step_words(steps[0])}: searching again at {step_words(FINE_STEPS[0])}")
         coarse = found
@@ -131,10 +133,12 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
 
 
 def search_at(measured: Sequence[Measured], base: Params, cands: Sequence[Effect], workers: int,
-              steps: tuple[float | None, float], say: Callable[[str], None]) -> Search:
+              steps: tuple[float | None, float], say: Callable[[str], None],
+              finer: tuple[float, float] | None = None) -> Search:
     """:func:`search` with the model re-simulated at ``steps`` ((rigid step or None for the
-    simulator's default, rotor sub-step) [s]) on ``workers`` processes."""
-    with Evaluator(measured, base, workers=workers, steps=steps) as ev:
+    simulator's default, rotor sub-step) [s]) on ``workers`` processes; a first effect's misfit
+    is checked at ``finer`` before a second effect is looked for (:func:`.second.step_error`)."""
+    with Evaluator(measured, base, workers=workers, steps=steps, finer=finer) as ev:
         return search(ev, cands, base, say)
 
 

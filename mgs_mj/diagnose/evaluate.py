@@ -108,14 +108,17 @@ class Evaluator:
     """Simulates models on the measured recordings, with a cache and an optional pool.
 
     The baseline is simulated first; it fixes the features each recording is
-    compared on (:func:`.compare.compared_keys`).
+    compared on (:func:`.compare.compared_keys`). ``steps`` is the (rigid step or None for the
+    simulator's default, rotor sub-step) [s] of every run; ``finer``, when given, a finer one at
+    which a first effect's misfit that the model's own step error could make is checked
+    (:meth:`at_steps`, :func:`.second.step_error`).
     """
 
     def __init__(self, measured: Sequence[Measured], base: Params, workers: int = 1,
-                 steps: tuple[float | None, float] = MODEL_STEPS):
+                 steps: tuple[float | None, float] = MODEL_STEPS, finer: tuple[float, float] | None = None):
         self.measured = list(measured)
         self.base = base
-        self.steps = steps
+        self.steps, self.finer = steps, finer
         self.workers = max(1, int(workers))
         self._cache: dict[tuple, dict[str, Feature] | None] = {}
         self._shared = _Shared()
@@ -232,6 +235,16 @@ class Evaluator:
         view = copy.copy(self)
         view.base, view.base_eval = base_eval.model.params, base_eval
         view._close = None  # the pool belongs to this evaluator
+        return view
+
+    def at_steps(self, steps: tuple[float | None, float]) -> Evaluator:
+        """A view that simulates at ``steps`` (its baseline evaluated there, no finer step of its
+        own), sharing the recordings, the compared features, the cache (keyed by the step too),
+        the run counter and the pool: a fit checked at a finer step (:func:`.second.step_error`)."""
+        view = copy.copy(self)
+        view.steps, view.finer = steps, None
+        view._close = None  # the pool belongs to this evaluator
+        view.base_eval = view.one(Model(self.base), {}, ())
         return view
 
     def held_out(self, runs: Sequence[tuple[Model, int]]) -> list[np.ndarray]:

@@ -1,8 +1,9 @@
 """Forward selection of a second effect, on top of the first named one.
 
 Only when the first effect leaves more misfit than a true single effect does once fitted
-(chi^2 plus its prior penalty above SECOND_LOOK n, :func:`look_for_second`) is a second
-one looked for: a single effect that explains the data is the explanation (looking for
+(chi^2 plus its prior penalty above SECOND_LOOK n, :func:`look_for_second`), and still does at
+the evaluator's finer step when it has one (:func:`step_error`: else the misfit is the model's own
+step error), is a second one looked for: a single effect that explains the data is the explanation (looking for
 a second whenever one could pass the detection test added a spurious detent imbalance to
 the paper's story, on top of a first fit that had settled far along its valley). Every
 candidate that acts at another place than the first effect (and is not its rival) is
@@ -31,7 +32,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from mgs_mj.diagnose.compare import GAIN_GRID
+from mgs_mj.diagnose.compare import GAIN_GRID, step_words
 from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, u_base
 from mgs_mj.diagnose.fit import (
     DETECT_MIN_DCHI2,
@@ -130,6 +131,24 @@ def look_for_second(first: Fit, n: int) -> bool:
     two-effect case that stopped there left 1.11-1.46 n. The noise floor n + 3 sqrt(2n), the
     gate before, is far looser: a stand-in single effect fits under it."""
     return beyond_true(first.chi2, first.prior, n)
+
+
+def step_error(ev: Evaluator, first: Fit, n: int) -> Fit | None:
+    """``first`` refitted at the evaluator's finer step (``ev.finer``, :meth:`.evaluate.Evaluator.at_steps`)
+    from its optimum, when its misfit at the evaluator's own step is beyond a true single effect's
+    (:func:`look_for_second`) and the refit's is not: that misfit is the model's own step error, not
+    a second effect, and none is looked for. None otherwise (no second look needed, a misfit the
+    finer step keeps, or no finer step to check at). Refitted, not only re-simulated: at the coarse
+    step the fit's optimum absorbs part of the step error. On seed 6571's leave-one-out case 2 (a
+    detent imbalance of 0.258) the imbalance fitted to 0.247 left chi^2 134 over 98 features at
+    1e-3 s (the truth there: 77; at 5e-4 s: 6.8, ``experiments/model_step_check.py``), and a second
+    effect was searched for in about 4400 simulations, none added."""
+    if ev.finer is None or not look_for_second(first, n):
+        return None
+    effect = first.effect
+    refit = fit_effect(effect, ev.at_steps(ev.finer),
+                       Screen(effect, np.array(first.best.u), dict(first.best.values), math.nan, math.nan, {}))
+    return None if look_for_second(refit, n) else refit
 
 
 def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int) -> tuple[list, str]:
@@ -323,8 +342,19 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
     deadband hidden (seed 2027, two-effect case 5), ratchet friction wins alone, and only a
     search from weight dry friction (a confirmed runner-up) can add the deadband.
 
+    When the winner's misfit is the model's step error (:func:`step_error`), no second is looked for.
+
     Returns (first, its second-effect search, why the pair replaced the winner or "")."""
     w = sel.winner
+    fine = step_error(ev, w, n)
+    if fine is not None:
+        values = ", ".join(f"{k} = {v:.3g}" for k, v in fine.best.values.items())
+        why = (f"none looked for: refitted at {step_words(ev.finer[0])}, {w.effect.id} alone leaves chi2 "
+               f"{fine.chi2:.1f} over {n} features ({values}), within what a true single effect leaves "
+               f"({SECOND_LOOK:g} n with its prior penalty {fine.prior:.1f}): its chi2 {w.chi2:.1f} at "
+               f"{step_words(ev.steps[0])} is the model's own step error")
+        say(why)
+        return w, Second(None, why, []), ""
     firsts = [(w, [w.effect.id, *(r.effect.id for r in sel.rivals)])]
     if _second_pool(w, screens, firsts[0][1], n)[0]:  # the winner leaves enough misfit to look for a second:
         firsts += [(f, [f.effect.id]) for f in sel.ranked  # start from the other firsts too (side by side)

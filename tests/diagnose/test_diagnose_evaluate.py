@@ -32,3 +32,20 @@ def test_searches_side_by_side_on_the_pool_match_them_in_turn_and_share_each_run
         assert pooled.n_runs == runs_in_turn == len(measured) * (1 + len(requests))
     assert side_by_side == in_turn + in_turn  # the same chi^2 and gain, in the order asked
     assert len({round(c, 6) for c, _ in in_turn}) > 1  # the requests differ: the test can tell them apart
+
+
+def test_a_view_at_another_step_simulates_there_and_shares_the_cache_and_count(measured):
+    """Evaluator.at_steps: the baseline at the finer step is a run of its own (counted, cached by
+    its step, shared with the evaluator), and it moves chi^2 only by the step error (the baseline
+    misfits the hidden inductance at either step)."""
+    from mgs_mj.diagnose.compare import FINE_STEPS
+
+    base = Params.nominal()
+    with Evaluator(measured, base, finer=FINE_STEPS) as ev:
+        coarse = ev.base_eval.total()[0]
+        fine = ev.at_steps(ev.finer)
+        assert ev.n_runs == fine.n_runs == 2 * len(measured) and fine.finer is None and fine.steps == FINE_STEPS
+        assert fine.one(ev.base_eval.model, {}, ()).total()[0] == fine.base_eval.total()[0]
+        assert ev.at_steps(FINE_STEPS).base_eval.total()[0] == fine.base_eval.total()[0]
+        assert ev.n_runs == 2 * len(measured)  # the same model at the same step: from the shared cache
+    assert fine.base_eval.total()[0] != coarse and abs(fine.base_eval.total()[0] - coarse) < 0.2 * coarse

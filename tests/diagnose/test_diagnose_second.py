@@ -13,8 +13,8 @@ from mgs_mj.diagnose.grammar import by_id
 from mgs_mj.params import Params
 
 N = 78
-SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in items])
-"""An evaluator stand-in for best_pair: what it runs side by side, in turn."""
+SERIAL = types.SimpleNamespace(concurrently=lambda fn, items: [fn(x) for x in items], finer=None)
+"""An evaluator stand-in for best_pair: what it runs side by side, in turn (no finer step to check at)."""
 
 
 def _search_second(monkeypatch, candidate: Fit, confirmed_fit, roughness: float = 0.0):
@@ -260,3 +260,46 @@ def test_a_runner_ups_pair_replaces_the_winner_alone_only_past_the_second_effect
         assert first is w and second.fit is None and "threshold 49.4" in second.reason and said
     else:
         assert first is runner and second is pair and not said
+
+
+def _at_finer(monkeypatch, refit: Fit, asked: list):
+    """An evaluator stand-in with a finer step (5e-4 s) at which the first refits to ``refit``;
+    it notes each step a view was asked at."""
+    view = types.SimpleNamespace(steps=(5e-4, 5e-5))
+    monkeypatch.setattr(second_mod, "fit_effect", lambda effect, v, start: refit if v is view else None)
+
+    def at_steps(steps):
+        asked.append(steps)
+        return view
+    return types.SimpleNamespace(concurrently=SERIAL.concurrently, finer=(5e-4, 5e-5), steps=(None, 5e-5),
+                                 at_steps=at_steps)
+
+
+def test_a_misfit_the_finer_step_does_not_keep_is_step_error_and_no_second_is_looked_for(monkeypatch, confirmed_fit):
+    """Seed 6571's leave-one-out case 2: the detent imbalance left chi2 134 over 98 features at
+    1e-3 s (above 0.5 n: a second would be looked for); refitted at 5e-4 s the truth leaves 6.8."""
+    from mgs_mj.diagnose.fit import select
+
+    imbalance = confirmed_fit("detent_imbalance", 134.4, detent_asym=0.247)
+    sel = select([imbalance], 2000.0, 98)
+    assert sel.winner is imbalance and second_mod.look_for_second(imbalance, 98)
+
+    def no_search(*a):
+        raise AssertionError("a second effect was looked for")
+
+    monkeypatch.setattr(second_mod, "second_effect", no_search)
+    asked, fine = [], confirmed_fit("detent_imbalance", 6.8, detent_asym=0.258)
+    first, second, why = second_mod.best_pair(_at_finer(monkeypatch, fine, asked), sel, [], 98, lambda msg: None)
+    assert first is imbalance and second.fit is None and second.tried == [] and why == ""
+    assert asked == [(5e-4, 5e-5)] and "chi2 6.8" in second.reason and "step error" in second.reason
+    # refitted at the finer step it still misfits (a second effect's signature): the search runs
+    still = confirmed_fit("detent_imbalance", 80.0, detent_asym=0.25)
+    monkeypatch.setattr(second_mod, "second_effect", lambda ev, first, *a: second_mod.Second(None, "searched", ["x"]))
+    ev = _at_finer(monkeypatch, still, asked)
+    assert second_mod.best_pair(ev, sel, [], 98, lambda msg: None)[1].reason == "searched"
+    assert second_mod.step_error(ev, imbalance, 98) is None
+    # a first within the line is not refitted; nor is any without a finer step to check at
+    asked.clear()
+    ev = _at_finer(monkeypatch, fine, asked)
+    assert second_mod.step_error(ev, confirmed_fit("detent_imbalance", 30.0, detent_asym=0.25), 98) is None
+    assert asked == [] and second_mod.step_error(SERIAL, imbalance, 98) is None
