@@ -54,7 +54,7 @@ def test_sigterm_on_a_long_run_cleans_its_scratch_and_a_killed_ones_is_swept_nex
         proc.send_signal(sig)
         err = proc.communicate(timeout=60)[1]
         if sig == signal.SIGTERM:
-            assert proc.returncode == 130 and "interrupted" in err
+            assert proc.returncode == 130 and "interrupted" in err, f"exit {proc.returncode}, stderr: {err[-1500:]}"
             assert _scratch(tmp_path, "long") == [] and not out.exists()
     assert len(_scratch(tmp_path, "long")) == 1  # SIGKILL cannot clean up ...
     assert _cli("bench", "--duration", "1", "--out", str(out), "--quiet").returncode == 0
