@@ -540,6 +540,10 @@ def _cost(results: list[dict]) -> list[str]:
     if twice:
         lines.append(f"searched again at the finer step (nothing explained at the first): {len(twice)} of "
                      f"{len(results)} cases, median {np.median([r['diagnose_s'] for r in twice]):.0f} s")
+    settled = [r for r in results if "own step error" in ((r.get("second") or {}).get("reason") or "")]
+    if settled:
+        lines.append(f"no second effect searched, the first's misfit the model's step error (refitted at the finer "
+                     f"step, second.step_error): {len(settled)} of {len(results)} cases")
     return lines + ([_by_mode(results, modes, "n_runs", "")] if several else [])
 
 

@@ -197,3 +197,6 @@ def test_the_summary_counts_each_cases_simulations_by_mode():
     assert "simulations per case: median 2900, max 4400" in lines
     assert lines[-1] == "  by mode: controls median 320 (2), two-effects median 4100 (3)"
     assert lines[1] == "  by mode: controls median 11 s (2), two-effects median 137 s (3)"
+    assert not any("step error" in line for line in lines)
+    rows[2]["second"] = {"reason": "none looked for: refitted at 0.0005 s, ... is the model's own step error"}
+    assert any(line.endswith(": 1 of 5 cases") and "step error" in line for line in proof._cost(rows))
