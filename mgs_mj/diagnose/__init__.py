@@ -99,7 +99,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
             :data:`.compare.MODEL_STEPS`: the simulator's default, 1e-3 s, with a 5e-5 s rotor sub-step;
             when nothing explains the misfit at it, the search is repeated at
             :data:`.compare.FINE_STEPS`, 5e-4 s, before the verdict "unexplained", and a first
-            effect that leaves more misfit than a true single effect is re-simulated there before a
+            effect that leaves more misfit than a true single effect is refitted there before a
             second effect is looked for, :func:`.second.step_error`; a step given here is the only
             one simulated at).
         progress: called with a short message at each stage.

@@ -1,11 +1,12 @@
 """Forward selection of a second effect, on top of the first named one.
 
 Only when the first effect leaves more misfit than a true single effect does once fitted
-(chi^2 plus its prior penalty above SECOND_LOOK n, :func:`look_for_second`), and still does at
-the evaluator's finer step when it has one (:func:`step_error`: else the misfit is the model's own
-step error), is a second one looked for: a single effect that explains the data is the explanation (looking for
-a second whenever one could pass the detection test added a spurious detent imbalance to
-the paper's story, on top of a first fit that had settled far along its valley). Every
+(chi^2 plus its prior penalty above SECOND_LOOK n, :func:`look_for_second`), and still does
+refitted at the evaluator's finer step when it has one (:func:`step_error`: else the misfit is
+the model's own step error), is a second one looked for: a single effect that explains the data
+is the explanation (looking for a second whenever one could pass the detection test added a
+spurious detent imbalance to the paper's story, on top of a first fit that had settled far along
+its valley). Every
 candidate that acts at another place than the first effect (and is not its rival) is
 screened again against the first effect's model (:meth:`.evaluate.Evaluator.rebased`: the
 same cache), ranked by chi^2 with the first's linear response projected out (:func:`projected`),
