@@ -42,6 +42,7 @@ from scipy.signal import lfilter
 
 from mgs_mj.diagnose.effects import CATALOGUE
 from mgs_mj.diagnose.grammar import by_id, candidates, cell_of
+from mgs_mj.diagnose.second import STEP_ERROR
 from mgs_mj.io.atomic import atomic_write_text
 from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params
@@ -540,7 +541,7 @@ def _cost(results: list[dict]) -> list[str]:
     if twice:
         lines.append(f"searched again at the finer step (nothing explained at the first): {len(twice)} of "
                      f"{len(results)} cases, median {np.median([r['diagnose_s'] for r in twice]):.0f} s")
-    settled = [r for r in results if "own step error" in ((r.get("second") or {}).get("reason") or "")]
+    settled = [r for r in results if STEP_ERROR in ((r.get("second") or {}).get("reason") or "")]
     if settled:
         lines.append(f"no second effect searched, the first's misfit the model's step error (refitted at the finer "
                      f"step, second.step_error): {len(settled)} of {len(results)} cases")

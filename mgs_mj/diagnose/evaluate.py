@@ -232,19 +232,23 @@ class Evaluator:
         """A view whose baseline is the model of ``base_eval`` (a first named effect), sharing
         the recordings, the compared features, the cache, the run counter and the pool: the
         search for a second effect on top of a first."""
-        view = copy.copy(self)
+        view = self._view()
         view.base, view.base_eval = base_eval.model.params, base_eval
-        view._close = None  # the pool belongs to this evaluator
         return view
 
     def at_steps(self, steps: tuple[float | None, float]) -> Evaluator:
         """A view that simulates at ``steps`` (its baseline evaluated there, no finer step of its
         own), sharing the recordings, the compared features, the cache (keyed by the step too),
         the run counter and the pool: a fit checked at a finer step (:func:`.second.step_error`)."""
-        view = copy.copy(self)
+        view = self._view()
         view.steps, view.finer = steps, None
-        view._close = None  # the pool belongs to this evaluator
         view.base_eval = view.one(Model(self.base), {}, ())
+        return view
+
+    def _view(self) -> Evaluator:
+        """A shallow copy sharing everything, the pool included, that does not close it."""
+        view = copy.copy(self)
+        view._close = None  # the pool belongs to this evaluator
         return view
 
     def held_out(self, runs: Sequence[tuple[Model, int]]) -> list[np.ndarray]:

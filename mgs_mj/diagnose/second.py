@@ -54,6 +54,9 @@ from mgs_mj.diagnose.prune import Score
 SECOND_LOOK = 0.5
 """A second effect is looked for when the first leaves chi^2 + prior penalty above this
 fraction of its n features (:func:`look_for_second`)."""
+STEP_ERROR = "the model's own step error"
+"""How a second-effect reason names a first effect's misfit that :func:`step_error` settled
+(the proof's summary counts such cases by it)."""
 SECOND_FIT = 3
 """Of those, the best by the new screening (:func:`projected`) refined (the lower penalised
 chi^2 is kept): the screening grid alone can rank a stand-in first on top of the first
@@ -146,10 +149,14 @@ def step_error(ev: Evaluator, first: Fit, n: int) -> Fit | None:
     effect was searched for in about 4400 simulations, none added."""
     if ev.finer is None or not look_for_second(first, n):
         return None
-    effect = first.effect
-    refit = fit_effect(effect, ev.at_steps(ev.finer),
-                       Screen(effect, np.array(first.best.u), dict(first.best.values), math.nan, math.nan, {}))
+    refit = fit_effect(first.effect, ev.at_steps(ev.finer), _start_at(first.effect, first))
     return None if look_for_second(refit, n) else refit
+
+
+def _start_at(effect, fit: Fit) -> Screen:
+    """A fit's start (a screening point) at ``fit``'s optimum, for ``effect`` fitted again
+    elsewhere (alone against the baseline, or at another step)."""
+    return Screen(effect, np.array(fit.best.u), dict(fit.best.values), math.nan, math.nan, {})
 
 
 def _second_pool(first: Fit, screens: Sequence[Screen], excluded: Sequence[str], n: int) -> tuple[list, str]:
@@ -353,7 +360,7 @@ def best_pair(ev: Evaluator, sel, screens: Sequence[Screen], n: int,
         why = (f"none looked for: refitted at {step_words(ev.finer[0])}, {w.effect.id} alone leaves chi2 "
                f"{fine.chi2:.1f} over {n} features ({values}), within what a true single effect leaves "
                f"({SECOND_LOOK:g} n with its prior penalty {fine.prior:.1f}): its chi2 {w.chi2:.1f} at "
-               f"{step_words(ev.steps[0])} is the model's own step error")
+               f"{step_words(ev.steps[0])} is {STEP_ERROR}")
         say(why)
         return w, Second(None, why, []), ""
     firsts = [(w, [w.effect.id, *(r.effect.id for r in sel.rivals)])]
@@ -406,8 +413,7 @@ def _alone(ev: Evaluator, found: Fit) -> Fit:
     """``found``'s effect (fitted on top of another) fitted alone against the baseline, from its
     values in the pair, and cross-validated."""
     effect = found.effect.for_baseline(ev.base)
-    fit = fit_effect(effect, ev, Screen(effect, np.array(found.best.u), dict(found.best.values), math.nan,
-                                        math.nan, {}))
+    fit = fit_effect(effect, ev, _start_at(effect, found))
     cross_validate(fit, ev)
     return fit
 
