@@ -123,7 +123,7 @@ class Evaluator:
         self._cache: dict[tuple, dict[str, Feature] | None] = {}
         self._shared = _Shared()
         self._pool, self._close = open_executor(self.workers) if self.workers > 1 else (None, None)
-        tables = self._tables([Model(base)], self.rows, steps)[0]
+        tables = self._run([(Model(base), i) for i in self.rows], steps)
         if any(t is None for t in tables):
             raise ValueError("the baseline model cannot be simulated on these recordings (non-finite state)")
         self.keys = [compared_keys(m.table, t) for m, t in zip(self.measured, tables, strict=True)]
@@ -150,11 +150,6 @@ class Evaluator:
     def n_runs(self) -> int:
         """Simulations run so far (each (recording, model) once; shared with the rebased views)."""
         return self._shared.runs
-
-    def _tables(self, models: Sequence[Model], rows: Sequence[int], steps: tuple[float | None, float]):
-        """The feature tables of every model on ``rows`` ([model][row]; see :meth:`_run`)."""
-        flat = self._run([(m, i) for m in models for i in rows], steps)
-        return [flat[j * len(rows):(j + 1) * len(rows)] for j in range(len(models))]
 
     def _run(self, runs: Sequence[tuple[Model, int]], steps: tuple[float | None, float]) -> list:
         """The feature table of each (model, recording index) run; the runs not cached are
@@ -207,12 +202,21 @@ class Evaluator:
         """Evaluate (model, values, u) triples on the recordings ``rows`` (all by default: else a
         partial evaluation, None in the others' place); runs not in the cache are simulated (in parallel)."""
         rows = self.rows if rows is None else list(rows)
-        out = []
-        for (model, values, u), got in zip(models, self._tables([m for m, _, _ in models], rows, self.steps),
-                                           strict=True):
+        return self.evaluate_each(models, [rows] * len(models))
+
+    def evaluate_each(self, models: Sequence[tuple[Model, dict[str, float], tuple[float, ...]]],
+                      rows_each: Sequence[Sequence[int]]) -> list[Evaluation]:
+        """Evaluate each (model, values, u) triple on its own recordings (``rows_each``, one list per
+        triple; a partial evaluation, None in the others' place); every run not in the cache is
+        simulated in one batch (in parallel)."""
+        flat = self._run([(m, i) for (m, _, _), rows in zip(models, rows_each, strict=True) for i in rows],
+                         self.steps)
+        out, k = [], 0
+        for (model, values, u), rows in zip(models, rows_each, strict=True):
             tables, z = [None] * len(self.measured), [None] * len(self.measured)
-            for i, t in zip(rows, got, strict=True):
-                tables[i], z[i] = t, self.z_of(i, t)
+            for i in rows:
+                tables[i], z[i] = flat[k], self.z_of(i, flat[k])
+                k += 1
             out.append(Evaluation(dict(values), tuple(u), model, tables, z))
         return out
 

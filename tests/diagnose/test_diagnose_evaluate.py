@@ -49,3 +49,20 @@ def test_a_view_at_another_step_simulates_there_and_shares_the_cache_and_count(m
         assert ev.at_steps(FINE_STEPS).base_eval.total()[0] == fine.base_eval.total()[0]
         assert ev.n_runs == 2 * len(measured)  # the same model at the same step: from the shared cache
     assert fine.base_eval.total()[0] != coarse and abs(fine.base_eval.total()[0] - coarse) < 0.2 * coarse
+
+
+def test_each_request_on_its_own_recordings_is_one_batch_of_distinct_runs(measured):
+    """Evaluator.evaluate_each: a partial evaluation where a request was not run there (None), the
+    residuals of ``evaluate`` where it was, and a run asked twice simulated once."""
+    base = Params.nominal()
+    effect = by_id("coil_inductance").for_baseline(base)
+    a, b = (model_request(effect, base, np.array([u])) for u in (0.5, 1.5))
+    with Evaluator(measured, base) as ev:
+        n0 = ev.n_runs
+        got = ev.evaluate_each([a, b, a], [[0], [1], [0, 1]])
+        assert ev.n_runs - n0 == 3  # a on both recordings, b on the second
+        whole_a, whole_b = ev.evaluate([a, b])
+        assert ev.n_runs - n0 == 4  # only b on the first is new
+    assert got[0].z[1] is None and got[1].z[0] is None
+    assert np.array_equal(got[0].z[0], whole_a.z[0]) and np.array_equal(got[1].z[1], whole_b.z[1])
+    assert got[2].total() == whole_a.total() and got[0].total([0]) == whole_a.total([0])
