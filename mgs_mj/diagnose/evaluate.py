@@ -221,12 +221,13 @@ class Evaluator:
         return out
 
     def cached(self, request: tuple[Model, dict[str, float], tuple[float, ...]]) -> Evaluation | None:
-        """The evaluation of a (model, values, u) request when every recording's run of it is
-        cached (None otherwise: nothing is simulated)."""
+        """The evaluation of a (model, values, u) request on the recordings whose runs of it are
+        cached (a partial evaluation when some are not, :meth:`evaluate`; None when none is):
+        nothing is simulated."""
         keys = [(i, _model_key(request[0], self.measured[i].spec, self.steps)) for i in self.rows]
         with self._shared.lock:
-            hit = all(k in self._cache for k in keys)
-        return self.evaluate([request])[0] if hit else None
+            rows = [i for i, key in zip(self.rows, keys, strict=True) if key in self._cache]
+        return self.evaluate([request], rows)[0] if rows else None
 
     def one(self, model: Model, values: dict[str, float], u: tuple[float, ...]) -> Evaluation:
         """Evaluate one model."""

@@ -11,6 +11,15 @@ D ~ s^a in log-log from the points of the effect's axis the screening simulated 
 evaluations per direction, every direction of every effect batched per round (so a
 process pool runs them in parallel). Parameters with a nonzero baseline are searched both
 ways (above and below); a term the baseline lacks only above.
+
+D is a sum over the recordings, so its value on some of them is a lower bound: a size is
+simulated one recording at a time (those where the effect showed most first) and stops as soon
+as that bound passes the threshold; such a size is above the limit, and a limit drawn through
+its bound errs on the large side (the data rule out less, never more, than they do). The
+screening's points that the pruned screen (:mod:`.prune`) left partial seed the search the same
+way. On seed 3297's leave-one-out case 3 (5 recordings; a one-off count by calling stage) the
+limits took 111 of the diagnosis's 838 runs, against 364 of 1091 when every size was simulated
+on every recording and only complete points seeded them.
 """
 
 from __future__ import annotations
@@ -40,6 +49,11 @@ class _Direction:
     s_max: float
     points: list[tuple[float, float]] = dataclasses.field(default_factory=list)
     done: bool = False
+    bounded: set[float] = dataclasses.field(default_factory=set)
+    """Sizes of ``points`` whose signal is a lower bound: simulated on some recordings only, above
+    the threshold there already (so above it on all; a limit drawn through it errs on the large side)."""
+    order: list[int] = dataclasses.field(default_factory=list)
+    """The recordings in the order a new size is simulated on them (:func:`_order`)."""
 
     @property
     def param(self):
@@ -97,30 +111,45 @@ def _request(d: _Direction, ev: Evaluator, size: float):
     return model_request(d.effect, base, u)
 
 
-def _signal(x: Evaluation, ev: Evaluator, r0: np.ndarray, gi: int) -> float:
-    return float(np.sum((x.vector(ev.rows, gi) - r0) ** 2))
+def _signals(x: Evaluation, base: Sequence[np.ndarray], gi: int) -> dict[int, float]:
+    """Each simulated recording's share of the signal D of ``x`` (the baseline's capped residuals
+    at gain index ``gi`` per recording in ``base``): {recording index: |dr|^2}."""
+    return {i: float(np.sum((x.capped(i)[gi] - base[i]) ** 2)) for i, z in enumerate(x.z) if z is not None}
 
 
-def _cached_points(d: _Direction, ev: Evaluator, r0: np.ndarray, gi: int) -> list[tuple[float, float]]:
-    """(size, signal) of the points on ``d``'s axis (its other parameters at the baseline) that
-    are simulated already: the screening probe and grid points."""
-    e, base = d.effect, ev.base
-    u0 = u_base(e, base)
-    p, b = d.param, d.param.baseline(base)
-    out = []
-    for u in screening_points(e, base):
-        size = d.sign * (p.from_u(u[0], base) - b)
-        if size > 0 and np.allclose(u[1:], u0[1:]):
-            x = ev.cached(model_request(e, base, u))
-            if x is not None:
-                out.append((size, _signal(x, ev, r0, gi)))
-    return out
+def _order(shares: dict[int, float]) -> list[int]:
+    """The recordings by their share of a complete point's signal, largest first: the order a new
+    size is simulated in, so that its lower bound passes the threshold soonest."""
+    return sorted(shares, key=lambda i: -shares[i])
 
 
-def _seed(d: _Direction, points: list[tuple[float, float]], threshold: float) -> float | None:
-    """Start ``d`` from cached points, the one whose signal is nearest the threshold (in log)
-    last (:meth:`_Direction.next_size` judges by the last); the next size to evaluate, or None."""
-    d.points = sorted(points, key=lambda q: -abs(math.log(max(q[1], 1e-300) / threshold)))
+def _cached_points(d: _Direction, ev: Evaluator, base: Sequence[np.ndarray], gi: int, threshold: float) -> None:
+    """Put on ``d`` the points of its axis (its other parameters at the baseline) that are
+    simulated already, the screening probe and grid points: those simulated on every recording,
+    and those simulated on some whose signal there is above ``threshold`` already (a lower bound of
+    their signal, :attr:`_Direction.bounded`); set ``d.order`` from the complete one of largest signal."""
+    e, base_p = d.effect, ev.base
+    u0 = u_base(e, base_p)
+    p, b = d.param, d.param.baseline(base_p)
+    best = -1.0
+    for u in screening_points(e, base_p):
+        size = d.sign * (p.from_u(u[0], base_p) - b)
+        x = ev.cached(model_request(e, base_p, u)) if size > 0 and np.allclose(u[1:], u0[1:]) else None
+        if x is None:
+            continue
+        shares = _signals(x, base, gi)
+        signal, whole = sum(shares.values()), len(shares) == len(ev.rows)
+        if whole or signal >= threshold:
+            d.points.append((size, signal))
+            d.bounded |= set() if whole else {size}
+        if whole and signal > best:
+            best, d.order = signal, _order(shares)
+
+
+def _seed(d: _Direction, threshold: float) -> float | None:
+    """Order ``d``'s cached points so that the one whose signal is nearest the threshold (in log)
+    is last (:meth:`_Direction.next_size` judges by the last); the next size to evaluate, or None."""
+    d.points.sort(key=lambda q: -abs(math.log(max(q[1], 1e-300) / threshold)))
     return d.next_size(threshold)
 
 
@@ -129,23 +158,38 @@ def limit_search(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> 
     its first parameter whose chi^2 signal reaches ``threshold`` (see the module doc). Each
     direction whose axis is simulated already (the screening probe and grid) is seeded from
     those points now; the returned function runs the remaining rounds (it may run beside other
-    searches on ``ev``) and returns the limits as JSON-ready dicts."""
+    searches on ``ev``) and returns the limits as JSON-ready dicts.
+
+    A new size is simulated one recording at a time, in the order of :attr:`_Direction.order`,
+    until its signal there passes the threshold (a lower bound: the size is above the limit) or
+    every recording is simulated; all directions' runs of a round go to the pool together."""
     dirs = _directions(effects, ev)
     _, gi = ev.base_eval.total()
-    r0 = ev.base_eval.vector(ev.rows, gi)
-    sizes, left = {}, {}
+    base = [ev.base_eval.capped(i)[gi] for i in ev.rows]
+    sizes, left, depth = {}, {}, {}
     for d in dirs:
-        seeds = _cached_points(d, ev, r0, gi)
+        d.order = list(ev.rows)
+        _cached_points(d, ev, base, gi, threshold)
         probe = min(d.s_max, abs(d.param.probe(ev.base) - d.param.baseline(ev.base)))
-        nxt = _seed(d, seeds, threshold) if seeds else probe
-        d.done, sizes[id(d)], left[id(d)] = nxt is None, nxt, LIMIT_ROUNDS + (0 if seeds else 1)
+        nxt = _seed(d, threshold) if d.points else probe
+        d.done, sizes[id(d)], left[id(d)], depth[id(d)] = nxt is None, nxt, LIMIT_ROUNDS + (0 if d.points else 1), 1
 
     def rounds() -> list[dict[str, Any]]:
         while todo := [d for d in dirs if not d.done and left[id(d)] > 0]:
-            evals = ev.evaluate([_request(d, ev, sizes[id(d)]) for d in todo])
+            evals = ev.evaluate_each([_request(d, ev, sizes[id(d)]) for d in todo],
+                                     [d.order[:depth[id(d)]] for d in todo])
             for d, x in zip(todo, evals, strict=True):
-                left[id(d)] -= 1
-                d.points.append((sizes[id(d)], _signal(x, ev, r0, gi)))
+                shares = _signals(x, base, gi)
+                signal, whole = sum(shares.values()), len(shares) == len(ev.rows)
+                if not (whole or signal >= threshold):
+                    depth[id(d)] += 1  # below the threshold so far: one recording more
+                    continue
+                d.points.append((sizes[id(d)], signal))
+                if whole:
+                    d.order = _order(shares)
+                else:
+                    d.bounded.add(sizes[id(d)])
+                left[id(d)], depth[id(d)] = left[id(d)] - 1, 1
                 nxt = d.next_size(threshold)
                 d.done = nxt is None or any(math.isclose(nxt, s) for s, _ in d.points)
                 sizes[id(d)] = nxt if nxt is not None else sizes[id(d)]
@@ -162,7 +206,8 @@ def _doc(d: _Direction, base, threshold: float) -> dict[str, Any]:
     return {"effect": d.effect.id, "name": d.effect.plain, "parameter": p.name, "unit": p.unit, "baseline": b,
             "direction": "above" if d.sign > 0 else "below", "limit": value, "bound": edge,
             "threshold_dchi2": threshold, "evaluations": len(d.points),
-            "signal_dchi2": [[b + d.sign * si, di] for si, di in sorted(d.points)]}
+            "signal_dchi2": [[b + d.sign * si, di] for si, di in sorted(d.points)],
+            "signal_lower_bound": [si in d.bounded for si, _ in sorted(d.points)]}
 
 
 def limit_sentence(lim: dict[str, Any]) -> str:

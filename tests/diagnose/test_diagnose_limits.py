@@ -3,6 +3,7 @@ that an effect hidden well above its limit is found while one well below is not.
 
 import json
 
+import numpy as np
 import pytest
 
 from mgs_mj.diagnose import diagnose
@@ -50,3 +51,39 @@ def test_a_size_just_short_of_the_threshold_is_the_limit_and_one_far_short_is_no
     assert d.next_size(29.0) is None and d.limit(29.0) == 0.04
     d.points = [(0.02, 0.01), (0.04, 0.3 * 29.0)]
     assert d.limit(29.0) is None and d.next_size(29.0) > 0.04
+
+
+def test_a_size_stopped_part_way_is_above_the_threshold_and_its_limit_errs_on_the_large_side():
+    """A size simulated on some recordings only (its signal there above the threshold already) is
+    reported as a lower bound: on every recording its signal is larger, and the limit drawn with the
+    exact signals is never above the one reported (the data rule out less than they do, not more)."""
+    import math
+
+    from mgs_mj.diagnose.compare import measure
+    from mgs_mj.diagnose.evaluate import Evaluator, model_request, u_base
+    from mgs_mj.diagnose.limits import limit_search
+
+    base, threshold = Params.nominal(), 29.0
+    measured = [measure(r, f"r{i}", i) for i, r in enumerate(_recs(base))]
+    effects = [by_id(e).for_baseline(base) for e in ("coil_inductance", "flux", "rotor_quadratic_drag")]
+    bounded = 0
+    with Evaluator(measured, base) as ev:
+        docs = limit_search(effects, ev, threshold)()
+        _, gi = ev.base_eval.total()
+        r0 = ev.base_eval.vector(ev.rows, gi)
+        for doc in docs:
+            e = next(x for x in effects if x.id == doc["effect"])
+            p, sign = e.params[0], 1 if doc["direction"] == "above" else -1
+            exact = []
+            for (value, signal), lower in zip(doc["signal_dchi2"], doc["signal_lower_bound"], strict=True):
+                u = u_base(e, base)
+                u[0] = p.to_u(value, base)
+                x = ev.one(*model_request(e, base, u))
+                d = float(np.sum((x.vector(ev.rows, gi) - r0) ** 2))
+                assert (signal >= threshold and d > signal) if lower else math.isclose(d, signal, rel_tol=1e-9)
+                exact.append((sign * (value - doc["baseline"]), d))
+                bounded += lower
+            truth = _Direction(e, sign, abs(doc["bound"] - doc["baseline"]), points=exact).limit(threshold)
+            if truth is not None:
+                assert doc["limit"] is not None and sign * (doc["limit"] - doc["baseline"]) >= truth * (1 - 1e-12)
+    assert bounded > 0  # the test saw sizes stopped part-way
