@@ -14,12 +14,13 @@ ways (above and below); a term the baseline lacks only above.
 
 D is a sum over the recordings, so its value on some of them is a lower bound: a size is
 simulated one recording at a time (those where the effect showed most first) and stops as soon
-as that bound passes the threshold; such a size is above the limit, and a limit drawn through
-its bound errs on the large side (the data rule out less, never more, than they do). The
-screening's points that the pruned screen (:mod:`.prune`) left partial seed the search the same
-way. On seed 3297's leave-one-out case 3 (5 recordings; a one-off count by calling stage) the
-limits took 111 of the diagnosis's 838 runs, against 364 of 1091 when every size was simulated
-on every recording and only complete points seeded them.
+as that bound passes the threshold: such a size is above the limit. The screening's points that
+the pruned screen (:mod:`.prune`) left partial seed the search the same way. At the end, the one
+point each limit is interpolated through from above, when it is such a bound, is simulated on
+every recording (:func:`_complete_brackets`), so the limit comes from exact signals. On seed
+3297's leave-one-out case 3 (5 recordings; one-off counts by calling stage) the limits took
+187 of the diagnosis's 914 runs, against 364 of 1091 when every size was simulated on every
+recording and only complete points seeded them (111 of 838 without the completion).
 """
 
 from __future__ import annotations
@@ -193,8 +194,27 @@ def limit_search(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> 
                 nxt = d.next_size(threshold)
                 d.done = nxt is None or any(math.isclose(nxt, s) for s, _ in d.points)
                 sizes[id(d)] = nxt if nxt is not None else sizes[id(d)]
+        _complete_brackets(dirs, ev, base, gi, threshold)
         return [_doc(d, ev.base, threshold) for d in dirs]
     return rounds
+
+
+def _complete_brackets(dirs: Sequence[_Direction], ev: Evaluator, base: Sequence[np.ndarray], gi: int,
+                       threshold: float) -> None:
+    """Simulate on every recording the point each direction's limit is drawn through, its smallest
+    size above the threshold, where that is a lower bound (all directions in one batch): the limit
+    is then interpolated from exact signals, as when every size was simulated whole. Drawn through
+    the bound it came out up to 2.2 times too large on the two-recording case of
+    ``tests/diagnose/test_diagnose_limits.py`` (a one-off over the grammar's bench candidates)."""
+    todo = []
+    for d in dirs:
+        above = [p for p in d.points if p[1] >= threshold]
+        if above and min(above)[0] in d.bounded:
+            todo.append((d, min(above)[0]))
+    for (d, size), x in zip(todo, ev.evaluate([_request(d, ev, size) for d, size in todo]), strict=True):
+        signal = sum(_signals(x, base, gi).values())
+        d.points = [(q, signal if q == size else v) for q, v in d.points]
+        d.bounded.discard(size)
 
 
 def _doc(d: _Direction, base, threshold: float) -> dict[str, Any]:

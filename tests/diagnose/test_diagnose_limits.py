@@ -53,10 +53,10 @@ def test_a_size_just_short_of_the_threshold_is_the_limit_and_one_far_short_is_no
     assert d.limit(29.0) is None and d.next_size(29.0) > 0.04
 
 
-def test_a_size_stopped_part_way_is_above_the_threshold_and_its_limit_errs_on_the_large_side():
+def test_a_size_stopped_part_way_is_above_the_threshold_and_the_limit_comes_from_exact_signals():
     """A size simulated on some recordings only (its signal there above the threshold already) is
-    reported as a lower bound: on every recording its signal is larger, and the limit drawn with the
-    exact signals is never above the one reported (the data rule out less than they do, not more)."""
+    reported as a lower bound: on every recording its signal is larger; the point the limit is
+    drawn through is exact, so the limit is the one the signals on every recording give."""
     import math
 
     from mgs_mj.diagnose.compare import measure
@@ -65,7 +65,7 @@ def test_a_size_stopped_part_way_is_above_the_threshold_and_its_limit_errs_on_th
 
     base, threshold = Params.nominal(), 29.0
     measured = [measure(r, f"r{i}", i) for i, r in enumerate(_recs(base))]
-    effects = [by_id(e).for_baseline(base) for e in ("coil_inductance", "flux", "rotor_quadratic_drag")]
+    effects = [by_id(e).for_baseline(base) for e in ("spring_stiffness", "flux", "rotor_quadratic_drag")]
     bounded = 0
     with Evaluator(measured, base) as ev:
         docs = limit_search(effects, ev, threshold)()
@@ -84,6 +84,7 @@ def test_a_size_stopped_part_way_is_above_the_threshold_and_its_limit_errs_on_th
                 exact.append((sign * (value - doc["baseline"]), d))
                 bounded += lower
             truth = _Direction(e, sign, abs(doc["bound"] - doc["baseline"]), points=exact).limit(threshold)
+            assert (doc["limit"] is None) is (truth is None)
             if truth is not None:
-                assert doc["limit"] is not None and sign * (doc["limit"] - doc["baseline"]) >= truth * (1 - 1e-12)
+                assert math.isclose(sign * (doc["limit"] - doc["baseline"]), truth, rel_tol=1e-9)
     assert bounded > 0  # the test saw sizes stopped part-way
