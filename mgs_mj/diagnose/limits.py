@@ -112,10 +112,12 @@ def _request(d: _Direction, ev: Evaluator, size: float):
     return model_request(d.effect, base, u)
 
 
-def _signals(x: Evaluation, base: Sequence[np.ndarray], gi: int) -> dict[int, float]:
-    """Each simulated recording's share of the signal D of ``x`` (the baseline's capped residuals
-    at gain index ``gi`` per recording in ``base``): {recording index: |dr|^2}."""
-    return {i: float(np.sum((x.capped(i)[gi] - base[i]) ** 2)) for i, z in enumerate(x.z) if z is not None}
+def _signals(x: Evaluation, base: Sequence[np.ndarray], gi: int) -> tuple[float, dict[int, float]]:
+    """The signal D of ``x`` over the recordings it was simulated on, and each one's share of it
+    ({recording index: |dr|^2}; ``base``: the baseline's capped residuals at gain index ``gi`` per
+    recording)."""
+    shares = {i: float(np.sum((x.capped(i)[gi] - base[i]) ** 2)) for i, z in enumerate(x.z) if z is not None}
+    return sum(shares.values()), shares
 
 
 def _order(shares: dict[int, float]) -> list[int]:
@@ -138,11 +140,12 @@ def _cached_points(d: _Direction, ev: Evaluator, base: Sequence[np.ndarray], gi:
         x = ev.cached(model_request(e, base_p, u)) if size > 0 and np.allclose(u[1:], u0[1:]) else None
         if x is None:
             continue
-        shares = _signals(x, base, gi)
-        signal, whole = sum(shares.values()), len(shares) == len(ev.rows)
+        signal, shares = _signals(x, base, gi)
+        whole = len(shares) == len(ev.rows)
         if whole or signal >= threshold:
             d.points.append((size, signal))
-            d.bounded |= set() if whole else {size}
+        if not whole and signal >= threshold:
+            d.bounded.add(size)
         if whole and signal > best:
             best, d.order = signal, _order(shares)
 
@@ -180,8 +183,8 @@ def limit_search(effects: Sequence[Effect], ev: Evaluator, threshold: float) -> 
             evals = ev.evaluate_each([_request(d, ev, sizes[id(d)]) for d in todo],
                                      [d.order[:depth[id(d)]] for d in todo])
             for d, x in zip(todo, evals, strict=True):
-                shares = _signals(x, base, gi)
-                signal, whole = sum(shares.values()), len(shares) == len(ev.rows)
+                signal, shares = _signals(x, base, gi)
+                whole = len(shares) == len(ev.rows)
                 if not (whole or signal >= threshold):
                     depth[id(d)] += 1  # below the threshold so far: one recording more
                     continue
@@ -206,13 +209,11 @@ def _complete_brackets(dirs: Sequence[_Direction], ev: Evaluator, base: Sequence
     is then interpolated from exact signals, as when every size was simulated whole. Drawn through
     the bound it came out up to 2.2 times too large on the two-recording case of
     ``tests/diagnose/test_diagnose_limits.py`` (a one-off over the grammar's bench candidates)."""
-    todo = []
-    for d in dirs:
-        above = [p for p in d.points if p[1] >= threshold]
-        if above and min(above)[0] in d.bounded:
-            todo.append((d, min(above)[0]))
+    firsts = [(d, min(s for s, v in d.points if v >= threshold)) for d in dirs
+              if any(v >= threshold for _, v in d.points)]
+    todo = [(d, size) for d, size in firsts if size in d.bounded]
     for (d, size), x in zip(todo, ev.evaluate([_request(d, ev, size) for d, size in todo]), strict=True):
-        signal = sum(_signals(x, base, gi).values())
+        signal, _ = _signals(x, base, gi)
         d.points = [(q, signal if q == size else v) for q, v in d.points]
         d.bounded.discard(size)
 
