@@ -43,6 +43,7 @@ from scipy.signal import lfilter
 from mgs_mj.diagnose.effects import CATALOGUE
 from mgs_mj.diagnose.grammar import by_id, candidates, cell_of
 from mgs_mj.diagnose.second import STEP_ERROR
+from mgs_mj.diagnose.verdict import top_stages
 from mgs_mj.io.atomic import atomic_write_text
 from mgs_mj.io.writer import write_recording
 from mgs_mj.params import Params
@@ -376,7 +377,7 @@ def run_case(spec: dict, workers: int = 1) -> dict:
             "ambiguous_with": [r["id"] for r in doc["ambiguous_with"]],
             "form_rivals": [r["id"] for r in doc["ambiguous_with"] if r["rival_form"]], "groups": groups(doc),
             "diagnose_s": doc["wall_s"], "diagnose_cpu_s": cpu, "generate_s": t_gen, "n_runs": doc["n_runs"],
-            "model_steps": doc["model_steps_s"],
+            "runs_by_stage": doc["runs_by_stage"], "model_steps": doc["model_steps_s"],
             "integrators_used": used,
             "n_recordings": len(spec["conditions"]),
             "recording_s": sum(c["duration_s"] for c in spec["conditions"])}
@@ -537,6 +538,12 @@ def _cost(results: list[dict]) -> list[str]:
         lines.append(f"diagnose CPU time per case (all its processes, {len(cpu)} cases): median "
                      f"{np.median(cpu):.0f} s, max {max(cpu):.0f} s")
     lines.append(f"simulations per case: median {np.median(sims):.0f}, max {max(sims)}")
+    staged = [r["runs_by_stage"] for r in results if r.get("runs_by_stage")]
+    if staged:  # saved by runs since the stages were counted
+        names = dict.fromkeys(k for s in staged for k in s)  # in the order first seen
+        total = top_stages({k: sum(s.get(k, 0) for s in staged) for k in names})
+        lines.append(f"simulations by stage ({len(staged)} cases): " + ", ".join(
+            f"{k} {100 * n / sum(total.values()):.0f} %" for k, n in total.items()))
     twice = [r for r in results if len(r.get("model_steps", [])) > 1]
     if twice:
         lines.append(f"searched again at the finer step (nothing explained at the first): {len(twice)} of "

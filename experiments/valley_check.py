@@ -4,7 +4,8 @@ For each seed, the paper's story of the discrepancy proof (case 0: a viscous-onl
 against recordings made with the hybrid losses, T_c 7.5e-5 N m and b_m 1.5e-6 N m s) is
 screened and fitted for weight dry friction alone (``fit.fit_effect``: T_c and b_m, with the
 profile stage, docs/diagnosis.md "Two correlated parameters"), and the fit's chi^2 and its
-errors against the truth are printed, with the hidden truth's own chi^2 on the same recordings.
+errors against the truth are printed, with the hidden truth's own chi^2 on the same recordings
+and the simulations the screen and the fit took.
 
     python experiments/valley_check.py [--seeds 1 97 2027] [--full] [--workers 2]
 """
@@ -41,12 +42,13 @@ def check(seed: int, short: bool, workers: int) -> str:
     truth = spec["truth"]
     with Evaluator(measured, base, workers=workers) as ev:
         fit = fit_effect(effect, ev, screen([effect], ev)[0])
+        n_runs = ev.n_runs  # the screen's and the fit's simulations, before the truth's
         true_chi2 = ev.one(Model(proof.truth_params(spec)), dict(truth), (0.0, 0.0)).total()[0]
     n = sum(len(k) for k in ev.keys)
     err = ", ".join(f"{k} {100 * (v / truth[k] - 1):+.1f} % (+-{100 * fit.stderr[k] / truth[k]:.1f} %)"
                     for k, v in fit.best.values.items())
     return (f"seed {seed} ({'short' if short else 'full'}, {n} features): chi2 {fit.chi2:.1f} "
-            f"({fit.chi2 / n:.2f} n; the truth {true_chi2:.1f}), {err}")
+            f"({fit.chi2 / n:.2f} n; the truth {true_chi2:.1f}), {err}; {n_runs} simulations")
 
 
 def main(argv: list[str] | None = None) -> int:

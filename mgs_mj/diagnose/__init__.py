@@ -39,7 +39,7 @@ from mgs_mj.diagnose.compare import (
     step_words,
 )
 from mgs_mj.diagnose.effects import Effect
-from mgs_mj.diagnose.evaluate import Evaluation, Evaluator
+from mgs_mj.diagnose.evaluate import Evaluation, Evaluator, stage
 from mgs_mj.diagnose.fit import DETECT_MIN_DCHI2, N_FIT, Fit, fitted, screen, select, within_floor
 from mgs_mj.diagnose.forms import FormRival, adopt_better, explanation_rivals
 from mgs_mj.diagnose.grammar import by_id, candidates
@@ -126,6 +126,8 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         found = search_at(measured, base, cands, workers, steps, say)
         found.n_runs += coarse.n_runs
         found.model_steps = [*coarse.model_steps, *found.model_steps]
+        again = f"again at {step_words(FINE_STEPS[0])}"
+        found.runs_by_stage = {**coarse.runs_by_stage, **{f"{again}/{k}": v for k, v in found.runs_by_stage.items()}}
     say("time-split test (first halves against second halves)")
     found.stationarity = time_split(measured, [r for _, r in accepted], (found.explained or found.base_eval).model,
                                     steps)
@@ -138,7 +140,9 @@ def search_at(measured: Sequence[Measured], base: Params, cands: Sequence[Effect
     """:func:`search` with the model re-simulated at ``steps`` ((rigid step or None for the
     simulator's default, rotor sub-step) [s]) on ``workers`` processes; a first effect's misfit
     is checked at ``finer`` before a second effect is looked for (:func:`.second.step_error`)."""
-    with Evaluator(measured, base, workers=workers, steps=steps, finer=finer) as ev:
+    with stage("baseline"):
+        ev = Evaluator(measured, base, workers=workers, steps=steps, finer=finer)
+    with ev:
         return search(ev, cands, base, say)
 
 
@@ -153,7 +157,8 @@ class Search:
     test (:mod:`.stationarity`, run by :func:`diagnose`) of it, or of the baseline without one;
     ``model_steps`` the (rigid step, rotor sub-step) pairs [s] searched at, in order (the last
     gave this search: :data:`.compare.FINE_STEPS` after a first search that explained nothing),
-    and ``n_runs`` the simulations of all of them."""
+    ``n_runs`` the simulations of all of them and ``runs_by_stage`` those by the stage of the
+    search that ran them (:func:`.evaluate.stage`; a repeated search's prefixed "again at ...")."""
 
     base_eval: Evaluation
     chi2_0: float
@@ -172,6 +177,7 @@ class Search:
     stationarity: Stationarity | None = None
     form_rivals: list[FormRival] = dataclasses.field(default_factory=list)
     model_steps: list[tuple[float | None, float]] = dataclasses.field(default_factory=list)
+    runs_by_stage: dict[str, int] = dataclasses.field(default_factory=dict)
 
 
 def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], None]) -> Search:
@@ -187,13 +193,14 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     threshold = DETECT_MIN_DCHI2 + math.log(max(n, 2))
     if chi2_0 >= threshold:  # else no effect could pass the threshold
         say(f"baseline chi2 {chi2_0:.1f} over {n} features; screening {len(cands)} effects")
-        screens = screen(cands, ev, keep=N_FIT)  # the leaders exact, the rest pruned (.prune)
+        with stage("screen"):
+            screens = screen(cands, ev, keep=N_FIT)  # the leaders exact, the rest pruned (.prune)
     else:
         say(f"baseline chi2 {chi2_0:.1f} over {n} features: within the noise floor, no effect can be detected")
     # the leaders' fits and the detection limits (which do not depend on them) run side by side
-    tasks = [functools.partial(fitted, s, ev) for s in screens[:N_FIT]]
-    tasks.append(limit_search(cands, ev, threshold))
-    *fits, limits = ev.concurrently(lambda task: task(), tasks)
+    tasks = [("fits", functools.partial(fitted, s, ev)) for s in screens[:N_FIT]]
+    tasks.append(("detection limits", limit_search(cands, ev, threshold)))
+    *fits, limits = ev.concurrently(_staged, tasks)
     for f in fits:
         say(f"fitted {f.effect.id}: chi2 {f.chi2:.1f} (roughness {f.roughness:.1f}), held-out gain "
             f"{f.held_out_gain:.1f}, {fmt_params(param_doc(f, base))}")
@@ -201,22 +208,32 @@ def search(ev: Evaluator, cands: Sequence, base: Params, say: Callable[[str], No
     sel = select(fits, chi2_0, n)
     after, second, last, forms = None, None, None, []
     if sel.winner is not None:
-        first, second, why = best_pair(ev, sel, screens, n, say)
+        with stage("second effect"):
+            first, second, why = best_pair(ev, sel, screens, n, say)
         if first is not sel.winner:  # a runner-up's pair explains more: it is the story told
             reasons = {k: v for k, v in sel.reasons.items() if k != first.effect.id}
             sel = dataclasses.replace(sel, winner=first, rivals=[], reasons={**reasons, sel.winner.effect.id: why})
         if within_floor(*second.misfit(sel.winner), n):  # else the verdict is "unexplained"
             say("fitting the named effects' rival forms at their places")
-            forms = explanation_rivals(ev, sel.winner, second, cands, n, known=sel.ranked, say=say)
-            sel, second, forms = adopt_better(ev, sel, second, forms, n)
+            with stage("rival forms"):
+                forms = explanation_rivals(ev, sel.winner, second, cands, n, known=sel.ranked, say=say)
+                sel, second, forms = adopt_better(ev, sel, second, forms, n)
         if second.fit is not None:  # the story told: its error bars are the pair's joint ones
             second = joint_errors(sel.winner, second)
         last = sel.winner.best if second.fit is None else second.final.best
         after = fit_metrics(last, ev)
         after["located"] = locate(fit_residuals(last, ev), specs)
-    proposals = _proposals(ev, sel, forms, last, say)
+    with stage("next experiment"):
+        proposals = _proposals(ev, sel, forms, last, say)
     return Search(base_eval, chi2_0, n, loc, screens, fits, sel, fit_metrics(base_eval, ev), after, ev.n_runs, limits,
-                  second, proposals, last, form_rivals=forms, model_steps=[ev.steps])
+                  second, proposals, last, form_rivals=forms, model_steps=[ev.steps], runs_by_stage=ev.runs_by_stage)
+
+
+def _staged(task: tuple[str, Callable[[], Any]]) -> Any:
+    """Run a (stage name, task) pair's task within that :func:`.evaluate.stage`."""
+    name, fn = task
+    with stage(name):
+        return fn()
 
 
 def _proposals(ev: Evaluator, sel, forms: Sequence[FormRival], explained: Evaluation | None,

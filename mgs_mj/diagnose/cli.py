@@ -95,5 +95,6 @@ def format_diagnosis(d: Diagnosis) -> str:
                          if se is not None else f"  {name:15s} {p['value']:.4g} {p['unit']}")
     for r in d.runners_up[:3]:
         lines.append(f"  runner-up       {r['effect']}: {r['why_lost']}")
-    lines.append(f"  time            {d.wall_s:.0f} s ({d.n_runs} simulations)")
+    stages = d.stages_text()
+    lines.append(f"  time            {d.wall_s:.0f} s ({d.n_runs} simulations{': ' + stages if stages else ''})")
     return "\n".join(lines)

@@ -4,12 +4,15 @@
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures
+import contextlib
+import contextvars
 import copy
 import dataclasses
 import itertools
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import TypeVar
 
 import numpy as np
@@ -49,13 +52,31 @@ def _model_key(model: Model, spec: RecordSpec, steps: tuple[float | None, float]
 T = TypeVar("T")
 R = TypeVar("R")
 
+_STAGE: contextvars.ContextVar[str] = contextvars.ContextVar("diagnosis_stage", default="")
+
+
+@contextlib.contextmanager
+def stage(name: str) -> Iterator[None]:
+    """Count the simulations an :class:`Evaluator` runs inside this block (on this thread and on
+    the threads its :meth:`Evaluator.concurrently` starts) under ``name``, below the enclosing
+    stage's name (``"fits/valley walk"``): :attr:`Evaluator.runs_by_stage`. A run two stages ask
+    for at once counts in the one that submitted it first."""
+    outer = _STAGE.get()
+    token = _STAGE.set(f"{outer}/{name}" if outer else name)
+    try:
+        yield
+    finally:
+        _STAGE.reset(token)
+
 
 @dataclasses.dataclass
 class _Shared:
     """What an :class:`Evaluator` shares with its rebased views and threads: the runs
-    simulated, the runs submitted and not yet cached, and the lock over both (and the cache)."""
+    simulated (in all and by stage, :func:`stage`), the runs submitted and not yet cached, and
+    the lock over them (and the cache)."""
 
     runs: int = 0
+    by_stage: collections.Counter = dataclasses.field(default_factory=collections.Counter)
     inflight: dict[tuple, concurrent.futures.Future] = dataclasses.field(default_factory=dict)
     lock: threading.Lock = dataclasses.field(default_factory=threading.Lock)
 
@@ -151,6 +172,13 @@ class Evaluator:
         """Simulations run so far (each (recording, model) once; shared with the rebased views)."""
         return self._shared.runs
 
+    @property
+    def runs_by_stage(self) -> dict[str, int]:
+        """The simulations run so far by the stage that asked for them first (:func:`stage`;
+        ``"other"`` outside every stage), in the order the stages first ran; they sum to :attr:`n_runs`."""
+        with self._shared.lock:
+            return {name or "other": n for name, n in self._shared.by_stage.items() if n}
+
     def _run(self, runs: Sequence[tuple[Model, int]], steps: tuple[float | None, float]) -> list:
         """The feature table of each (model, recording index) run; the runs not cached are
         simulated (on the pool when there is one). Safe to call from several threads: a run
@@ -162,6 +190,7 @@ class Evaluator:
                 if key not in self._cache and key not in self._shared.inflight and key not in jobs:
                     jobs[key] = (self.measured[i].spec, model)
             self._shared.runs += len(jobs)
+            self._shared.by_stage[_STAGE.get()] += len(jobs)
             if self._pool is not None:
                 self._shared.inflight.update({k: self._pool.submit(_sim_table, s, mo, steps)
                                               for k, (s, mo) in jobs.items()})
@@ -185,11 +214,13 @@ class Evaluator:
         """``[fn(x) for x in items]``, each in its own thread when the simulations run on a pool
         (independent searches then keep every worker busy: while one waits for its next point
         the others' runs are queued), else in turn. The results do not depend on which: every
-        run is a deterministic function of its model and recording."""
+        run is a deterministic function of its model and recording. Each thread counts its runs
+        in the caller's :func:`stage`."""
         if self._pool is None or len(items) < 2:
             return [fn(x) for x in items]
+        contexts = [contextvars.copy_context() for _ in items]  # each thread in the caller's stage
         with concurrent.futures.ThreadPoolExecutor(len(items)) as threads:
-            return list(threads.map(fn, items))
+            return list(threads.map(lambda c, x: c.run(fn, x), contexts, items))
 
     def z_of(self, i: int, table: dict[str, Feature] | None) -> np.ndarray:
         """Residuals of recording ``i`` against a simulated table, at every gain."""

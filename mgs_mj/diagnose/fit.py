@@ -55,6 +55,7 @@ from mgs_mj.diagnose.evaluate import (
     grid_spacing,
     model_request,
     screening_points,
+    stage,
     u_base,
     u_bounds,
 )
@@ -244,10 +245,12 @@ def fit_effect(effect: Effect, ev: Evaluator, start: Screen) -> Fit:
     minimum rather than the luckiest rough one). A two-parameter fit then walks its
     valley (:func:`.local.walk_valley`: profiles in turn, each moving to its best point when that
     fits better by more than 1; the error bars then come from the points around it)."""
-    best, seen, n_eval = _refine(effect, ev, start)
+    with stage("local searches and design"):
+        best, seen, n_eval = _refine(effect, ev, start)
     probes = fd_probes(ev, effect, best)
     if len(effect.params) == 2:
-        best, pts, probes, n_walk = walk_valley(ev, effect, best, grid_spacing(effect, ev.base), probes)
+        with stage("valley walk"):
+            best, pts, probes, n_walk = walk_valley(ev, effect, best, grid_spacing(effect, ev.base), probes)
         seen, n_eval = seen + pts, n_eval + n_walk
     return fit_at(effect, ev, best, seen, probes, n_eval)
 
@@ -271,7 +274,8 @@ def fit_at(effect: Effect, ev: Evaluator, best: Evaluation, seen: Sequence[Evalu
 def fitted(start: Screen, ev: Evaluator) -> Fit:
     """``start``'s effect fitted (:func:`fit_effect`) and cross-validated (:func:`cross_validate`)."""
     fit = fit_effect(start.effect, ev, start)
-    cross_validate(fit, ev)
+    with stage("cross-validation"):
+        cross_validate(fit, ev)
     return fit
 
 

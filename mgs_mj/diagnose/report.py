@@ -288,7 +288,8 @@ def write_report(d: Diagnosis, out_dir: str | Path) -> Path:
         "<p class='verdict'><b>{}</b>: {}</p>".format(*(html.escape(x) for x in headline(d))),
         f"<p>Baseline: {html.escape(d.baseline)}; {len(d.measured)} recordings; held-out gain "
         f"{doc['held_out_gain'] if doc['held_out_gain'] is None else round(doc['held_out_gain'], 1)}; "
-        f"{d.n_runs} simulations in {d.wall_s:.0f} s.</p>",
+        f"{d.n_runs} simulations in {d.wall_s:.0f} s"
+        + (f" ({html.escape(d.stages_text())})" if d.runs_by_stage else "") + ".</p>",
     ]
     if params:
         info = doc["effect_info"]

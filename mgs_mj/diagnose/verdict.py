@@ -28,6 +28,17 @@ from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
 
 
+def top_stages(runs_by_stage: dict[str, int]) -> dict[str, int]:
+    """Simulations by stage (:attr:`Diagnosis.runs_by_stage`) summed by top-level stage (a repeated
+    search's stages keep their "again at ..." prefix: ``"again at 0.0005 s/screen"``), largest first."""
+    top: dict[str, int] = {}
+    for name, n in runs_by_stage.items():
+        parts = name.split("/")
+        key = "/".join(parts[:2]) if parts[0].startswith("again at ") else parts[0]
+        top[key] = top.get(key, 0) + n
+    return dict(sorted(top.items(), key=lambda kv: -kv[1]))
+
+
 @dataclasses.dataclass
 class Diagnosis:
     """The outcome of :func:`diagnose` (``to_json()`` is the ``--json`` document).
@@ -68,6 +79,8 @@ class Diagnosis:
             that fits as a whole but not half by half is "unexplained"; docs/diagnosis.md).
         model_steps: the (rigid step, rotor sub-step) pairs [s] the model was re-simulated at, in
             the order searched (rigid None: the simulator's default); the verdict is the last's.
+        runs_by_stage: the ``n_runs`` simulations by the stage of the search that ran them
+            ("screen", "fits/valley walk", ...; :func:`.evaluate.stage`), in the order they first ran.
     """
 
     verdict: str
@@ -98,6 +111,12 @@ class Diagnosis:
     closest: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     stationarity: dict[str, Any] | None = None
     model_steps: list[tuple[float | None, float]] = dataclasses.field(default_factory=list)
+    runs_by_stage: dict[str, int] = dataclasses.field(default_factory=dict)
+
+    def stages_text(self) -> str:
+        """The simulations by top-level stage of the search, largest first, in words
+        (``"fits 1012, screen 549, ..."``; "" when they were not counted)."""
+        return ", ".join(f"{k} {n}" for k, n in top_stages(self.runs_by_stage).items())
 
     @property
     def ambiguous(self) -> bool:
@@ -133,7 +152,7 @@ class Diagnosis:
             "baseline": self.baseline,
             "thresholds": {"detect_min_dchi2": DETECT_MIN_DCHI2, "holdout_min_gain": HOLDOUT_MIN_GAIN,
                            "ambiguous_dchi2": AMBIGUOUS_DCHI2},
-            "wall_s": self.wall_s, "n_runs": self.n_runs,
+            "wall_s": self.wall_s, "n_runs": self.n_runs, "runs_by_stage": self.runs_by_stage,
             "model_steps_s": [{"rigid": r, "rotor_substep": sub} for r, sub in self.model_steps],
         }
         return json_safe(doc)
@@ -383,7 +402,7 @@ def _diagnosis(found, desc: str, base: Params, measured: list[Measured], recordi
                   baseline=desc, base_params=base, wall_s=wall_s, n_runs=found.n_runs,
                   detection_limits=found.limits, next_experiment=found.next_experiment,
                   stationarity=found.stationarity.to_json() if found.stationarity else None,
-                  model_steps=list(found.model_steps))
+                  model_steps=list(found.model_steps), runs_by_stage=dict(found.runs_by_stage))
     w, n = found.selection.winner, found.n
     drifts = found.stationarity is not None and not found.stationarity.passed
     if w is None and within_noise(found) and drifts:

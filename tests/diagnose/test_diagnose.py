@@ -5,6 +5,7 @@ import json
 import pytest
 
 from mgs_mj.diagnose import baseline_params, diagnose
+from mgs_mj.diagnose.cli import format_diagnosis
 from mgs_mj.diagnose.compare import FINE_STEPS, MODEL_STEPS
 from mgs_mj.diagnose.synth import Condition, make_recording
 from mgs_mj.params import Params, ParamsError
@@ -73,6 +74,12 @@ def test_a_misfit_nothing_tried_explains_is_unexplained_not_none():
     # nothing explained it at the default step, so the search was repeated at the finer one
     assert doc["model_steps_s"] == [{"rigid": r, "rotor_substep": sub} for r, sub in (MODEL_STEPS, FINE_STEPS)]
     assert "repeated at 0.0005 s" in d.explanation
+    # the runs by stage of the search, both searches' (the second's prefixed), sum to n_runs
+    stages = doc["runs_by_stage"]
+    assert sum(stages.values()) == doc["n_runs"] and min(stages.values()) > 0
+    for name in ("baseline", "screen", "fits/local searches and design", "fits/cross-validation"):
+        assert name in stages and f"again at 0.0005 s/{name}" in stages
+    assert f"({d.n_runs} simulations: " in format_diagnosis(d) and "again at 0.0005 s/screen" in format_diagnosis(d)
     again = diagnose(recs, "hybrid", effects=["weight_viscous"], timestep=FINE_STEPS[0])
     assert again.verdict == "unexplained" and again.model_steps == [FINE_STEPS]  # a step given: that one only
     assert again.n_runs < d.n_runs  # the repeated search's runs are counted with the first's

@@ -66,3 +66,26 @@ def test_each_request_on_its_own_recordings_is_one_batch_of_distinct_runs(measur
     assert got[0].z[1] is None and got[1].z[0] is None
     assert np.array_equal(got[0].z[0], whole_a.z[0]) and np.array_equal(got[1].z[1], whole_b.z[1])
     assert got[2].total() == whole_a.total() and got[0].total([0]) == whole_a.total([0])
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_runs_are_counted_by_the_stage_that_ran_them(measured, workers):
+    """Evaluator.runs_by_stage: the baseline outside every stage is "other", runs inside
+    ``stage`` count under its name, a nested stage's under "outer/inner", the threads that
+    ``concurrently`` starts count in their caller's stage, a cached run in none; they sum to n_runs."""
+    from mgs_mj.diagnose.evaluate import stage
+
+    base = Params.nominal()
+    effect = by_id("coil_inductance").for_baseline(base)
+    r = [model_request(effect, base, np.array([u])) for u in (0.5, 1.0, 1.5, 2.0)]
+    with Evaluator(measured, base, workers=workers) as ev:
+        with stage("a"):
+            ev.one(*r[0])
+            with stage("b"):
+                ev.one(*r[1])
+                ev.one(*r[0])  # cached: counted where it ran first
+        with stage("c"):
+            ev.concurrently(lambda q: ev.one(*q), [r[2], r[3]])
+        n = len(measured)
+        assert ev.runs_by_stage == {"other": n, "a": n, "a/b": n, "c": 2 * n}
+        assert sum(ev.runs_by_stage.values()) == ev.n_runs

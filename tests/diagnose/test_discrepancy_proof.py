@@ -200,3 +200,17 @@ def test_the_summary_counts_each_cases_simulations_by_mode():
     assert not any("step error" in line for line in lines)
     rows[2]["second"] = {"reason": "none looked for: refitted at 0.0005 s, ... is the model's own step error"}
     assert any(line.endswith(": 1 of 5 cases") and "step error" in line for line in proof._cost(rows))
+
+
+def test_the_summary_shares_the_simulations_by_stage_over_the_cases_that_counted_them():
+    """The cases saved with their runs by stage: the shares of each top-level stage over all of
+    them (a repeated search's stages apart); cases saved before the stages were counted are left out."""
+    proof = _proof()
+    rows = [{"spec": {"mode": "single", "index": 0}, "n_runs": 100, "diagnose_s": 5.0,
+             "runs_by_stage": {"screen": 30, "fits/valley walk": 40, "fits": 10, "detection limits": 20}},
+            {"spec": {"mode": "single", "index": 1}, "n_runs": 100, "diagnose_s": 5.0,
+             "runs_by_stage": {"screen": 50, "again at 0.0005 s/screen": 50}},
+            {"spec": {"mode": "single", "index": 2}, "n_runs": 700, "diagnose_s": 9.0}]
+    (line,) = [x for x in proof._cost(rows) if x.startswith("simulations by stage")]
+    assert line == ("simulations by stage (2 cases): screen 40 %, fits 25 %, again at 0.0005 s/screen 25 %, "
+                    "detection limits 10 %")
