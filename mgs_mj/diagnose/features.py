@@ -27,6 +27,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numba import njit
 
 NOISE_WINDOW_S = 0.02
 """Window of the voltage-noise estimate [s]."""
@@ -87,25 +88,42 @@ def detect_pulses(v: np.ndarray, rate_hz: float, threshold_v: float) -> np.ndarr
 
 
 def _crossing_frequency(seg: np.ndarray, rate_hz: float, hyst: float) -> float:
-    """Mean frequency [Hz] from hysteresis zero crossings (linearly interpolated); nan if too few."""
-    state = np.where(seg > hyst, 1, np.where(seg < -hyst, -1, 0))
-    idx = np.flatnonzero(state)
-    if idx.size < 2:
+    """Mean frequency [Hz] from hysteresis zero crossings (linearly interpolated); nan if too few.
+
+    The samples above ``hyst`` are +1, below -``hyst`` -1; a crossing is where that state flips
+    between two such samples, placed at the zero interpolated between the last sample of the old
+    sign, j (the first sign change at or after the flip's first sample), and the next. Compiled
+    (:func:`_crossings`: about 40 calls per recording of every simulation of a diagnosis)."""
+    return float(_crossings(np.ascontiguousarray(seg, dtype=np.float64), float(rate_hz), float(hyst),
+                            FREQ_MIN_CROSSINGS))
+
+
+@njit(cache=True)
+def _sign(x: float) -> int:
+    return 1 if x > 0.0 else -1 if x < 0.0 else 0
+
+
+@njit(cache=True)
+def _crossings(seg, rate_hz, hyst, min_crossings):
+    """:func:`_crossing_frequency` in one pass: (crossings - 1) / (2 (last - first crossing time))."""
+    n_state, last, last_i, n_flips, t_first, t_last = 0, 0, -1, 0, 0.0, 0.0
+    for i in range(seg.size):
+        s = 1 if seg[i] > hyst else -1 if seg[i] < -hyst else 0
+        if s == 0:
+            continue
+        n_state += 1
+        if last != 0 and s != last:
+            j = last_i
+            while _sign(seg[j + 1]) == _sign(seg[j]):
+                j += 1
+            y0, y1 = seg[j], seg[j + 1]
+            t = (j + (0.5 if y0 == y1 else y0 / (y0 - y1))) / rate_hz
+            t_first = t if n_flips == 0 else t_first
+            t_last, n_flips = t, n_flips + 1
+        last, last_i = s, i
+    if n_state < 2 or n_flips < min_crossings:
         return math.nan
-    st = state[idx]
-    flips = np.flatnonzero(st[1:] != st[:-1])
-    if flips.size < FREQ_MIN_CROSSINGS:
-        return math.nan
-    # crossing between idx[f] and idx[f+1]: interpolate the zero between the last sample
-    # of the old sign, j (the first sign change at or after idx[f]), and the next sample
-    sign = np.sign(seg)
-    changes = np.flatnonzero(sign[1:] != sign[:-1])
-    j = changes[np.searchsorted(changes, idx[flips])]
-    y0, y1 = seg[j], seg[j + 1]
-    same = y0 == y1
-    frac = np.where(same, 0.5, y0 / np.where(same, 1.0, y0 - y1))
-    times = (j + frac) / rate_hz
-    return float((times.size - 1) / (2.0 * (times[-1] - times[0])))
+    return (n_flips - 1) / (2.0 * (t_last - t_first))
 
 
 @dataclasses.dataclass

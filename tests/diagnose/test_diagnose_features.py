@@ -96,3 +96,47 @@ def test_a_record_without_pulses_has_a_count_only():
     assert tab["count"].value == 0
     assert set(tab) == {"count", "mean_power"}
     assert abs(tab["mean_power"].value) < 0.1 * 0.01**2 / 1200.0  # the noise power is removed
+
+
+def numpy_crossing_frequency(seg, rate_hz, hyst, min_crossings=4):
+    """The zero-crossing frequency as written with numpy before it was compiled (session 23): the
+    reference the compiled one must equal bit for bit."""
+    state = np.where(seg > hyst, 1, np.where(seg < -hyst, -1, 0))
+    idx = np.flatnonzero(state)
+    if idx.size < 2:
+        return math.nan
+    st = state[idx]
+    flips = np.flatnonzero(st[1:] != st[:-1])
+    if flips.size < min_crossings:
+        return math.nan
+    sign = np.sign(seg)
+    changes = np.flatnonzero(sign[1:] != sign[:-1])
+    j = changes[np.searchsorted(changes, idx[flips])]
+    y0, y1 = seg[j], seg[j + 1]
+    same = y0 == y1
+    frac = np.where(same, 0.5, y0 / np.where(same, 1.0, y0 - y1))
+    times = (j + frac) / rate_hz
+    return float((times.size - 1) / (2.0 * (times[-1] - times[0])))
+
+
+def test_the_compiled_crossing_frequency_equals_the_numpy_one_bit_for_bit():
+    """Noisy decaying sines, exact zeros, plateaus at the hysteresis, too few crossings, a flat
+    segment: the same frequency (or nan) to the last bit."""
+    from mgs_mj.diagnose.features import _crossing_frequency
+
+    rng = np.random.default_rng(23)
+    segs = [np.zeros(50), np.full(40, 0.3), np.array([0.5, -0.5, 0.5]), np.array([0.5, 0.0, 0.0, -0.5] * 5)]
+    for _ in range(300):
+        n = int(rng.integers(5, 800))
+        t = np.arange(n) / RATE
+        seg = rng.uniform(0.01, 3) * np.exp(-t / rng.uniform(0.002, 0.05)) * np.sin(
+            2 * math.pi * rng.uniform(50, 3000) * t + rng.uniform(0, 6.3)) + rng.normal(0, rng.uniform(0, 0.05), n)
+        seg[rng.random(n) < 0.02] = 0.0
+        segs.append(seg)
+    finite = 0
+    for seg in segs:
+        for hyst in (0.02, 0.05):
+            want, got = numpy_crossing_frequency(seg, RATE, hyst), _crossing_frequency(seg, RATE, hyst)
+            assert (math.isnan(want) and math.isnan(got)) or got == want
+            finite += math.isfinite(want)
+    assert 200 < finite < 2 * len(segs)  # both outcomes tested
