@@ -542,8 +542,9 @@ def _cost(results: list[dict]) -> list[str]:
     if staged:  # saved by runs since the stages were counted
         names = dict.fromkeys(k for s in staged for k in s)  # in the order first seen
         total = top_stages({k: sum(s.get(k, 0) for s in staged) for k in names})
+        runs = sum(total.values())
         lines.append(f"simulations by stage ({len(staged)} cases): " + ", ".join(
-            f"{k} {100 * n / sum(total.values()):.0f} %" for k, n in total.items()))
+            f"{k} {100 * n / runs:.0f} %" for k, n in total.items()))
     twice = [r for r in results if len(r.get("model_steps", [])) > 1]
     if twice:
         lines.append(f"searched again at the finer step (nothing explained at the first): {len(twice)} of "

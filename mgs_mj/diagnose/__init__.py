@@ -55,6 +55,7 @@ from mgs_mj.diagnose.verdict import (
     fmt_params,
     make_diagnosis,
     param_doc,
+    repeated_stages,
     unexplained,
 )
 from mgs_mj.io.recording import Recording
@@ -126,8 +127,7 @@ def diagnose(recordings: Sequence[str | Path | Recording], baseline: str | Path 
         found = search_at(measured, base, cands, workers, steps, say)
         found.n_runs += coarse.n_runs
         found.model_steps = [*coarse.model_steps, *found.model_steps]
-        again = f"again at {step_words(FINE_STEPS[0])}"
-        found.runs_by_stage = {**coarse.runs_by_stage, **{f"{again}/{k}": v for k, v in found.runs_by_stage.items()}}
+        found.runs_by_stage = {**coarse.runs_by_stage, **repeated_stages(found.runs_by_stage, FINE_STEPS[0])}
     say("time-split test (first halves against second halves)")
     found.stationarity = time_split(measured, [r for _, r in accepted], (found.explained or found.base_eval).model,
                                     steps)

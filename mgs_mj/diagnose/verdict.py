@@ -27,14 +27,24 @@ from mgs_mj.io.jsonsafe import json_safe
 from mgs_mj.io.recording import Recording
 from mgs_mj.params import Params
 
+AGAIN = "again at "
+"""The prefix of a repeated search's stage names (:func:`repeated_stages`)."""
+
+
+def repeated_stages(runs_by_stage: dict[str, int], rigid_s: float | None) -> dict[str, int]:
+    """A search repeated at rigid step ``rigid_s`` [s]: its simulations by stage, each name
+    prefixed ``"again at 0.0005 s/"`` (which :func:`top_stages` keeps)."""
+    return {f"{AGAIN}{step_words(rigid_s)}/{k}": n for k, n in runs_by_stage.items()}
+
 
 def top_stages(runs_by_stage: dict[str, int]) -> dict[str, int]:
     """Simulations by stage (:attr:`Diagnosis.runs_by_stage`) summed by top-level stage (a repeated
-    search's stages keep their "again at ..." prefix: ``"again at 0.0005 s/screen"``), largest first."""
+    search's stages keep their prefix, :func:`repeated_stages`: ``"again at 0.0005 s/screen"``),
+    largest first."""
     top: dict[str, int] = {}
     for name, n in runs_by_stage.items():
         parts = name.split("/")
-        key = "/".join(parts[:2]) if parts[0].startswith("again at ") else parts[0]
+        key = "/".join(parts[:2]) if parts[0].startswith(AGAIN) else parts[0]
         top[key] = top.get(key, 0) + n
     return dict(sorted(top.items(), key=lambda kv: -kv[1]))
 
