@@ -114,8 +114,10 @@ def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint,
         bias, fl = weight_band(S, P)
         qfrc_applied[wv] = bias
         frictionloss[wv] = fl
-        qpos[ints[I_RQ]], qvel[ints[I_RV]] = S[S_ALPHA], 0.0
-        qpos[ints[I_BQ]], qvel[ints[I_BV]] = S[S_BETA], 0.0
+        if ints[I_RQ] >= 0:  # the display joints, when the model has them
+            qpos[ints[I_RQ]], qvel[ints[I_RV]] = S[S_ALPHA], 0.0
+        if ints[I_BQ] >= 0:
+            qpos[ints[I_BQ]], qvel[ints[I_BV]] = S[S_BETA], 0.0
 
 
 @njit(cache=True)

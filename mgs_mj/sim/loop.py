@@ -52,12 +52,16 @@ def guard_message(S: np.ndarray, d: mujoco.MjData, timestep: float, audit: dict[
 
 
 def joint_addresses(m: mujoco.MjModel, d: mujoco.MjData, drive_names: tuple[str, ...]):
-    """(qpos, dof) addresses of the hook's joints and the drive joints' inertia."""
+    """(qpos, dof) addresses of the hook's joints and the drive joints' inertia; (-1, -1) for a
+    display joint the model leaves out (``load_model(..., display=False)``)."""
     def qv(name):
         j = m.joint(name)
         return int(j.qposadr[0]), int(j.dofadr[0])
 
-    addr = {"weight": qv(mdl.WEIGHT_JOINT), "rotor": qv(mdl.ROTOR_JOINT), "barrel": qv(mdl.BARREL_JOINT)}
+    absent = (-1, -1)
+    addr = {"weight": qv(mdl.WEIGHT_JOINT)}
+    addr.update({role: qv(name) if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0 else absent
+                 for role, name in (("rotor", mdl.ROTOR_JOINT), ("barrel", mdl.BARREL_JOINT))})
     addr.update({name: qv(name) for name in drive_names})
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))

@@ -41,24 +41,46 @@ MODEL_FIELDS = ("m_kg", "L_m", "I_cm_kg_m2", "b_m_Nms", "T_c_Nm", "arm_length_m"
 """The parameters the MJCF carries (the rest act in the compiled hook)."""
 
 
-def load_model(scene: str, params: Params, timestep: float) -> mujoco.MjModel:
+DISPLAY_JOINTS = (ROTOR_JOINT, BARREL_JOINT)
+"""The joints that only show the mechanism's state (the hook writes their angles; no physics)."""
+
+
+def load_model(scene: str, params: Params, timestep: float, display: bool = True) -> mujoco.MjModel:
     """``scene`` compiled with ``params`` and rigid-body ``timestep`` [s]: a fresh copy (the
-    hook writes into it) of a model compiled once per distinct scene, timestep and
-    :data:`MODEL_FIELDS` (compiling costs ~6 ms, copying < 1 ms: sweeps and fits run many
-    short simulations of one model)."""
-    return copy.copy(_compiled(scene, float(timestep), tuple(float(getattr(params, f)) for f in MODEL_FIELDS)))
+    hook writes into it) of a model compiled once per distinct scene, timestep,
+    :data:`MODEL_FIELDS` and ``display`` (compiling costs ~6 ms, copying < 1 ms: sweeps and fits
+    run many short simulations of one model).
+
+    ``display=False``: the physics alone, for runs nobody watches live (:func:`mgs_mj.sim.simulate.run`;
+    a video replays the run's trace in a displayed model): without the bodies of
+    :data:`DISPLAY_JOINTS` and without geoms (all visual, contacts disabled; every body's
+    inertia is explicit), which makes ``mj_step`` ~15 % cheaper
+    (``python experiments/paired_timing.py``). Their masses (1e-4 and 1e-5 kg on the housing)
+    are gone from the drive's inertia, which the drive prescribes anyway."""
+    values = tuple(float(getattr(params, f)) for f in MODEL_FIELDS)
+    return copy.copy(_compiled(scene, float(timestep), values, bool(display)))
 
 
 @functools.lru_cache(maxsize=64)
-def _compiled(scene: str, timestep: float, values: tuple[float, ...]) -> mujoco.MjModel:
+def _compiled(scene: str, timestep: float, values: tuple[float, ...], display: bool) -> mujoco.MjModel:
     params = dict(zip(MODEL_FIELDS, values, strict=True))
-    return _compile(scene, Params.nominal().replace(**params), timestep)
+    return _compile(scene, Params.nominal().replace(**params), timestep, display)
 
 
-def _compile(scene: str, params: Params, timestep: float) -> mujoco.MjModel:
-    """Compile ``scene`` with ``params`` and rigid-body ``timestep`` [s]."""
+def _physics_only(spec: mujoco.MjSpec) -> None:
+    """Remove the display bodies and every geom from ``spec`` (see :func:`load_model`)."""
+    for name in DISPLAY_JOINTS:
+        spec.delete(spec.joint(name).parent)
+    for geom in list(spec.geoms):
+        spec.delete(geom)
+
+
+def _compile(scene: str, params: Params, timestep: float, display: bool = True) -> mujoco.MjModel:
+    """Compile ``scene`` with ``params`` and rigid-body ``timestep`` [s] (``display``: see :func:`load_model`)."""
     spec = mujoco.MjSpec.from_file(str(scene_path(scene)))
     spec.option.timestep = timestep
+    if not display:
+        _physics_only(spec)
     weight = spec.body("weight")
     weight.mass = params.m_kg
     weight.ipos = [params.L_m, 0.0, 0.0]

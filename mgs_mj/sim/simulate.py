@@ -231,7 +231,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     chunk_steps = min(chunk_steps, max(1, int(round(every_s / timestep))))  # buffers no larger than it
     t_wall = time.perf_counter()
     bench = isinstance(excitation, BenchExcitation)
-    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep)
+    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep, display=False)  # videos replay the trace
     n_steps = int(round(duration_s / timestep))
     tr_every = max(1, int(round(1.0 / (trace_rate_hz * timestep))))
     rig = Coupled(m, mujoco.MjData(m), params, (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS, load_ohm=load_ohm,

@@ -87,3 +87,39 @@ def test_compiled_models_are_reused_but_every_run_gets_its_own_copy():
     mujoco.mj_forward(other, d)
     assert np.linalg.norm(d.xpos[other.body("housing").id] - d.xpos[other.body("arm").id]) == pytest.approx(
         np.hypot(0.3, 0.012))
+
+
+@pytest.mark.parametrize("scene", sorted(mdl.SCENES))
+def test_the_physics_only_model_keeps_the_dynamics_and_drops_the_display(scene):
+    """display=False: no display joints and no geoms, the same bodies' masses and inertias where
+    they remain, and the same IMU site and sensors."""
+    p = Params.nominal()
+    full, bare = mdl.load_model(scene, p, 1e-3), mdl.load_model(scene, p, 1e-3, display=False)
+    assert bare.ngeom == 0 and bare.nv == full.nv - len(mdl.DISPLAY_JOINTS)
+    for name in mdl.DISPLAY_JOINTS:
+        assert mujoco.mj_name2id(bare, mujoco.mjtObj.mjOBJ_JOINT, name) == -1
+    for body in ("housing", "weight"):
+        assert bare.body(body).mass[0] == full.body(body).mass[0]
+        np.testing.assert_array_equal(bare.body(body).inertia, full.body(body).inertia)
+    bare.sensor(mdl.ACC_SENSOR), bare.site("imu")
+
+
+@pytest.mark.parametrize("kind", ["bench", "jog"])
+def test_a_run_on_the_physics_only_model_matches_the_displayed_model(kind, monkeypatch):
+    """run() steps the physics-only model; the same run on the displayed one (whose display
+    bodies add 1e-4 kg to the prescribed drive) gives the same jumps and power to 1e-7
+    (measured: 4e-9 on the jog, 5e-10 on the bench)."""
+    from mgs_mj.motion.excitation import BenchExcitation
+    from mgs_mj.motion.human import treadmill
+    from mgs_mj.sim import simulate
+
+    if kind == "bench":
+        exc, load, t = BenchExcitation(1.25, 25.0), 1200.0, 10.0
+    else:
+        exc, load, t = treadmill("jog", 0, "wrist", duration_s=10.0)[1], 550.0, 10.0
+    bare = simulate.run(exc, Params.nominal(), load, t)
+    real_load = mdl.load_model
+    monkeypatch.setattr(mdl, "load_model", lambda scene, params, dt, display=True: real_load(scene, params, dt))
+    shown = simulate.run(exc, Params.nominal(), load, t)
+    assert bare.n_jumps == shown.n_jumps > 0
+    assert bare.mean_power_W == pytest.approx(shown.mean_power_W, rel=1e-7)
