@@ -104,6 +104,37 @@ def weight_drag(S, P) -> float:
 
 
 @njit(cache=True)
+def reversal_kick(v0: float, v1: float, f_c: float, fl: float, J: float, b: float, dt: float):
+    """(end rate [rad/s], friction torque [N m]) of a rigid step in which the weight may turn.
+
+    MuJoCo's implicit friction takes the sign of the step's end rate v1, so in a step where the
+    weight turns it applies the new direction's friction for the whole step, though the weight
+    turns only during it: an O(dt) error at every reversal (the jogging run's jump count at
+    1e-3 s; docs/model.md section 12). Here the friction (the band +-fl about the bias) switches
+    only if the weight has turned by the step's start time (its rate there, v0 + dv1 / 2 with the
+    old direction's friction acting, dv1, past zero); else the old direction's acts over the whole
+    step. A stop (the smooth torque inside the band) stays MuJoCo's.
+
+    v0, v1: the step's start and end rate [rad/s]; f_c: the friction torque MuJoCo applied
+    [N m]; fl: the band's half-width [N m]; J: the weight's inertia about its hinge [kg m^2];
+    b: the viscous damping MuJoCo applied implicitly [N m s]; dt: the step [s].
+    """
+    if v0 == 0.0:
+        return v1, f_c
+    sg = 1.0 if v0 > 0.0 else -1.0
+    jh = (J + dt * b) / dt       # the implicit step's inertia over dt
+    free = v1 - f_c / jh         # the end rate without the friction constraint
+    dv_s, dv_f = free - v0, fl / jh
+    if abs(dv_s) <= dv_f:        # the smooth torque cannot turn the weight: MuJoCo's stop stands
+        return v1, f_c
+    dv1 = dv_s - sg * dv_f       # the rate change with the old direction's friction
+    if sg * dv1 >= 0.0:          # not slowing down: no turn
+        return v1, f_c
+    f = -sg * fl if sg * (v0 + 0.5 * dv1) > 0.0 else sg * fl
+    return free + f / jh, f
+
+
+@njit(cache=True)
 def weight_band(S, P):
     """(bias torque, friction loss) [N m] the weight's hinge needs for the next step: the
     ratchet band's bias plus the weight's speed-squared drag, and the band's friction."""

@@ -40,8 +40,22 @@ import mujoco
 import numpy as np
 from numba import cfunc, njit, types
 
-from mgs_mj.physics.layout import P_J, P_L, P_M, S_ALPHA, S_ALPHAD, S_BETA, S_EDGE, S_ELOAD, S_FAIL, S_PHI, S_T
-from mgs_mj.physics.step import mechanism_step, weight_band
+from mgs_mj.physics.layout import (
+    P_BM,
+    P_J,
+    P_L,
+    P_M,
+    S_ALPHA,
+    S_ALPHAD,
+    S_BETA,
+    S_EDGE,
+    S_ELOAD,
+    S_FAIL,
+    S_PHI,
+    S_PHID,
+    S_T,
+)
+from mgs_mj.physics.step import mechanism_step, reversal_kick, weight_band
 from mgs_mj.physics.weight import inertial_load
 
 MAX_DRIVE_JOINTS = 3         # the arm pivot, or the IMU base's two slides and yaw
@@ -98,7 +112,12 @@ def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint,
     if flags & POST:
         phi0 = S[S_PHI]
         A = inertial_load(P[P_M] * P[P_L], P[P_J], prev[T_FX], prev[T_FY], prev[T_WDZ], phi0)
-        tau_mech = qfrc_applied[wv] + qfrc_constraint[wv]
+        v1, f_c = reversal_kick(S[S_PHID], qvel[wv], qfrc_constraint[wv], frictionloss[wv], P[P_J], P[P_BM],
+                                cf[C_DT])
+        if v1 != qvel[wv]:  # the friction of a turning step, as it acts (see reversal_kick)
+            qpos[wq] += cf[C_DT] * (v1 - qvel[wv])
+            qvel[wv] = v1
+        tau_mech = qfrc_applied[wv] + f_c
         mechanism_step(S, P, qpos[wq], qvel[wv], A, tau_mech, cf[C_DT], vlog, jlog)
         ints[I_K] += 1
     if ints[I_K] % ints[I_TREVERY] == 0 and ints[I_NTR] < trace.shape[0]:

@@ -64,10 +64,10 @@ def default_timestep(excitation: Excitation) -> float:
     return BENCH_TIMESTEP if isinstance(excitation, BenchExcitation) else IMU_TIMESTEP
 
 
-LEGACY_STEP = {"timestep": 5e-4, "rotor_substep": 2.5e-5, "skip_stuck": False, "mj_sensors": True}
+LEGACY_STEP = {"timestep": 5e-4, "rotor_substep": 2.5e-5, "skip_stuck": False, "mj_sensors": True, "display": True}
 """The step before issue 14 (``--legacy-step``, and the baseline of ``mgs-mj bench-speed``):
 a 5e-4 s rigid step, 2.5e-5 s rotor sub-steps and every step handed to MuJoCo, with its
-sensors evaluated in every traced step."""
+sensors evaluated in every traced step, in the displayed model."""
 QUICK_TRACE_RATE_HZ = 10.0
 """Trace rate [Hz] of runs whose trace nobody reads (sweep rows, design objectives): few
 traced steps to write."""
@@ -193,7 +193,8 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         progress: Callable[[float], None] | None = None, chunk_steps: int = 50_000,
         sink: MemorySink | DiskSink | None = None, audit_bound: float = 0.05,
         load_control: Callable[[float, float, int], float] | None = None, control_every_s: float = 0.05,
-        skip_stuck: bool = True, spring_twist0_rad: float = 0.0, mj_sensors: bool = False) -> Result:
+        skip_stuck: bool = True, spring_twist0_rad: float = 0.0, mj_sensors: bool = False,
+        display: bool = False) -> Result:
     """Simulate the MGS under ``excitation`` for ``duration_s`` into ``load_ohm``.
 
     Args:
@@ -218,6 +219,9 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         spring_twist0_rad: the spring pre-wound by this twist at the start [rad], >= 0 (rotor at rest
             at alpha = 0); the audit books k twist^2 / 2 as stored at the start (``stored_start_J``).
         mj_sensors: MuJoCo's sensors evaluated in traced steps (:data:`LEGACY_STEP`; the trace reads the table).
+        display: step the displayed model (with the rotor's and barrel's display joints, as the
+            dm_control environment and :data:`LEGACY_STEP` do) instead of the physics-only one
+            (:func:`mgs_mj.sim.model.load_model`; a video replays the trace either way).
 
     Raises:
         ParamsError: a bad argument (e.g. ``spring_twist0_rad`` negative or not finite).
@@ -231,7 +235,7 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     chunk_steps = min(chunk_steps, max(1, int(round(every_s / timestep))))  # buffers no larger than it
     t_wall = time.perf_counter()
     bench = isinstance(excitation, BenchExcitation)
-    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep, display=False)  # videos replay the trace
+    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep, display=display)
     n_steps = int(round(duration_s / timestep))
     tr_every = max(1, int(round(1.0 / (trace_rate_hz * timestep))))
     rig = Coupled(m, mujoco.MjData(m), params, (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS, load_ohm=load_ohm,

@@ -105,10 +105,10 @@ def test_the_physics_only_model_keeps_the_dynamics_and_drops_the_display(scene):
 
 
 @pytest.mark.parametrize("kind", ["bench", "jog"])
-def test_a_run_on_the_physics_only_model_matches_the_displayed_model(kind, monkeypatch):
+def test_a_run_on_the_physics_only_model_matches_the_displayed_model(kind):
     """run() steps the physics-only model; the same run on the displayed one (whose display
-    bodies add 1e-4 kg to the prescribed drive) gives the same jumps and power to 1e-7
-    (measured: 4e-9 on the jog, 5e-10 on the bench)."""
+    bodies add 1e-4 kg to the prescribed drive) gives the same jumps and power to 1e-6
+    (measured: 2e-7 on 10 s of jogging, where the friction of a turning step is a switch, 5e-10 on the bench)."""
     from mgs_mj.motion.excitation import BenchExcitation
     from mgs_mj.motion.human import treadmill
     from mgs_mj.sim import simulate
@@ -118,8 +118,6 @@ def test_a_run_on_the_physics_only_model_matches_the_displayed_model(kind, monke
     else:
         exc, load, t = treadmill("jog", 0, "wrist", duration_s=10.0)[1], 550.0, 10.0
     bare = simulate.run(exc, Params.nominal(), load, t)
-    real_load = mdl.load_model
-    monkeypatch.setattr(mdl, "load_model", lambda scene, params, dt, display=True: real_load(scene, params, dt))
-    shown = simulate.run(exc, Params.nominal(), load, t)
+    shown = simulate.run(exc, Params.nominal(), load, t, display=True)
     assert bare.n_jumps == shown.n_jumps > 0
-    assert bare.mean_power_W == pytest.approx(shown.mean_power_W, rel=1e-7)
+    assert bare.mean_power_W == pytest.approx(shown.mean_power_W, rel=1e-6)
