@@ -211,23 +211,20 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         chunk_steps: rigid steps per compiled chunk (between progress reports/guards).
         sink: where voltage and trace go (:class:`MemorySink`; a :class:`DiskSink` keeps memory flat).
         audit_bound: stop when the energy audit is off by more than this fraction.
-        load_control: a controller in the loop for the load (e.g.
-            :meth:`mgs_mj.control.controllers.PerturbObserve.update`): called every
-            ``control_every_s`` [s] with (time [s], load energy so far [J], completed jumps),
-            it returns the load [ohm] to hold next; ``load_ohm`` is the start load.
+        load_control: a load controller in the loop (:meth:`mgs_mj.control.controllers.PerturbObserve.update`):
+            called every ``control_every_s`` [s] with (time [s], load energy so far [J], completed
+            jumps), it returns the load [ohm] to hold next; ``load_ohm`` is the start load.
         skip_stuck: skip MuJoCo in steps where the weight sticks (:func:`~mgs_mj.sim.coupling.sticks`).
         spring_twist0_rad: the spring pre-wound by this twist at the start [rad], >= 0 (rotor at rest
             at alpha = 0); the audit books k twist^2 / 2 as stored at the start (``stored_start_J``).
         mj_sensors: MuJoCo's sensors evaluated in traced steps (:data:`LEGACY_STEP`; the trace reads the table).
-        display: step the displayed model (with the rotor's and barrel's display joints, as the
-            dm_control environment and :data:`LEGACY_STEP` do) instead of the physics-only one
-            (:func:`mgs_mj.sim.model.load_model`; a video replays the trace either way).
+        display: step the displayed model (the dm_control environment's, :data:`LEGACY_STEP`), not
+            the physics-only one (:func:`mgs_mj.sim.model.load_model`; a video replays the trace).
 
     Raises:
         ParamsError: a bad argument (e.g. ``spring_twist0_rad`` negative or not finite).
-        SimulationError: when a guard trips (non-finite state, rotor past
-            MAX_ROTOR_RAD_S, a MuJoCo warning, or the audit bound); its ``partial``
-            is the result up to then.
+        SimulationError: when a guard trips (non-finite state, rotor past MAX_ROTOR_RAD_S, a MuJoCo
+            warning, or the audit bound); its ``partial`` is the result up to then.
     """
     params, timestep = params or Params.nominal(), default_timestep(excitation) if timestep is None else timestep
     _check_run_args(excitation, load_ohm, duration_s, timestep, rotor_substep, spring_twist0_rad)
@@ -235,12 +232,11 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
     chunk_steps = min(chunk_steps, max(1, int(round(every_s / timestep))))  # buffers no larger than it
     t_wall = time.perf_counter()
     bench = isinstance(excitation, BenchExcitation)
-    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep, display=display)
     n_steps = int(round(duration_s / timestep))
     tr_every = max(1, int(round(1.0 / (trace_rate_hz * timestep))))
-    rig = Coupled(m, mujoco.MjData(m), params, (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS, load_ohm=load_ohm,
-                  timestep=timestep, rotor_substep=rotor_substep, voltage_dt=1.0 / voltage_rate_hz, tr_every=tr_every,
-                  chunk_steps=chunk_steps, skip_stuck=skip_stuck, sensor_every=tr_every if mj_sensors else 0)
+    rig = _rig(bench, params, timestep, display, load_ohm=load_ohm, rotor_substep=rotor_substep,
+               voltage_dt=1.0 / voltage_rate_hz, tr_every=tr_every, chunk_steps=chunk_steps, skip_stuck=skip_stuck,
+               sensor_every=tr_every if mj_sensors else 0)
     rig.place_weight(rest_angle(excitation, params), float(spring_twist0_rad))
     drive = _Drive(excitation, params, stepper, timestep)
     sink = sink if sink is not None else MemorySink()
@@ -270,6 +266,14 @@ def run(excitation: Excitation, params: Params | None = None, load_ohm: float = 
         if progress is not None:
             progress(min(1.0, (k0 + n) / n_steps))
     return result(n_steps)
+
+
+def _rig(bench: bool, params: Params, timestep: float, display: bool, **kw) -> Coupled:
+    """The bench or wrist scene (``display``: see :func:`mgs_mj.sim.model.load_model`) compiled
+    with ``params`` and the rigid ``timestep`` [s], the mechanism coupled in (``kw``: :class:`Coupled`'s)."""
+    m = mdl.load_model("benchtop" if bench else "wrist", params, timestep, display=display)
+    return Coupled(m, mujoco.MjData(m), params, (mdl.ARM_JOINT,) if bench else mdl.BASE_JOINTS, timestep=timestep,
+                   **kw)
 
 
 class SimulationError(RuntimeError):
