@@ -106,12 +106,13 @@ N_SLOTS = len(DRIVE_SLOTS)
 @njit(cache=True)
 def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss,
          S, P, vlog, jlog, trace):
-    """POST: the step of table[row - 1] just ended; PRE: table[row] is next."""
+    """POST: the step of table[row - 1] just ended; PRE: table[row] is next (rows read by index:
+    see :func:`sticks`)."""
     wq, wv = ints[I_WQ], ints[I_WV]
-    prev = table[row - 1]
+    r0 = row - 1
     if flags & POST:
         phi0 = S[S_PHI]
-        A = inertial_load(P[P_M] * P[P_L], P[P_J], prev[T_FX], prev[T_FY], prev[T_WDZ], phi0)
+        A = inertial_load(P[P_M] * P[P_L], P[P_J], table[r0, T_FX], table[r0, T_FY], table[r0, T_WDZ], phi0)
         v1, f_c = reversal_kick(S[S_PHID], qvel[wv], qfrc_constraint[wv], frictionloss[wv], P[P_J], P[P_BM],
                                 cf[C_DT])
         if v1 != qvel[wv]:  # the friction of a turning step, as it acts (see reversal_kick)
@@ -121,15 +122,14 @@ def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint,
         mechanism_step(S, P, qpos[wq], qvel[wv], A, tau_mech, cf[C_DT], vlog, jlog)
         ints[I_K] += 1
     if ints[I_K] % ints[I_TREVERY] == 0 and ints[I_NTR] < trace.shape[0]:
-        _trace_row(trace[ints[I_NTR]], ints, qpos, qvel, prev, S)
+        _trace_row(trace[ints[I_NTR]], ints, qpos, qvel, table[r0], S)
         ints[I_NTR] += 1
     if flags & PRE:
-        cur = table[row]
         for j in range(ints[I_ND]):
             qa, va = ints[I_DRIVE + 2 * j], ints[I_DRIVE + 2 * j + 1]
             col = N_SLOTS * j
-            qpos[qa], qvel[va] = cur[col], cur[col + 1]
-            qfrc_applied[va] = cf[C_FF + j] * cur[col + 2]
+            qpos[qa], qvel[va] = table[row, col], table[row, col + 1]
+            qfrc_applied[va] = cf[C_FF + j] * table[row, col + 2]
         bias, fl = weight_band(S, P)
         qfrc_applied[wv] = bias
         frictionloss[wv] = fl
@@ -203,8 +203,8 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
             if S[S_FAIL] != 0.0:
                 dflags[0] = base
                 return
-        if ints[I_STICK] and sticks(table[j], table[j + 1], ints, qpos, qvel, qfrc_applied, frictionloss, P):
-            _skip_step(table[j + 1], ints, cf[C_DT], qpos, qvel)
+        if ints[I_STICK] and sticks(table, j, ints, qpos, qvel, qfrc_applied, frictionloss, P):
+            _skip_step(table, j + 1, ints, cf[C_DT], qpos, qvel)
             continue
         every = ints[I_SENSORS]
         dflags[0] = base if every > 0 and (ints[I_K] + 1) % every == 0 else base | SENSOR_OFF
@@ -215,16 +215,16 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
 
 
 @njit(cache=True)
-def _skip_step(row, ints, dt, qpos, qvel) -> None:
+def _skip_step(table, row, ints, dt, qpos, qvel) -> None:
     """The end of a step not handed to MuJoCo (its weight stuck): the weight at rest where it
-    was, and each drive joint moved as MuJoCo's semi-implicit Euler moves it under the row's
-    acceleration (v += dt a, q += dt v), so what the trace reads and the next step resets is
+    was, and each drive joint moved as MuJoCo's semi-implicit Euler moves it under drive row
+    ``table[row]``'s acceleration (v += dt a, q += dt v), so what the trace reads and the next step resets is
     what MuJoCo would have left (up to the feed-forward's ~1e-5 residual in a)."""
     qvel[ints[I_WV]] = 0.0
     for k in range(ints[I_ND]):
         qa, va, col = ints[I_DRIVE + 2 * k], ints[I_DRIVE + 2 * k + 1], N_SLOTS * k
-        qvel[va] = row[col + 1] + dt * row[col + 2]
-        qpos[qa] = row[col] + dt * qvel[va]
+        qvel[va] = table[row, col + 1] + dt * table[row, col + 2]
+        qpos[qa] = table[row, col] + dt * qvel[va]
     ints[I_NSKIP] += 1
 
 
@@ -237,18 +237,23 @@ is below this fraction of the band at both ends of the step (else MuJoCo steps i
 
 
 @njit(cache=True)
-def sticks(prev, row, ints, qpos, qvel, qfrc_applied, frictionloss, P) -> bool:
+def sticks(table, j, ints, qpos, qvel, qfrc_applied, frictionloss, P) -> bool:
     """Whether the weight, at rest on the housing, stays stuck through the step of drive
-    row ``row``: the inertial load A of eq. (5) plus the ratchet's bias stays inside the
+    row ``table[j + 1]``: the inertial load A of eq. (5) plus the ratchet's bias stays inside the
     friction band (Coulomb T_c plus the ratchet's share) at the step's start and at its
-    end, A there extrapolated from ``prev`` (the previous step's row), so the decision
-    does not depend on where a chunk of steps ends."""
+    end, A there extrapolated from ``table[j]`` (the previous step's row), so the decision
+    does not depend on where a chunk of steps ends.
+
+    The rows are read by index, not as row views: a view takes a reference on the table (an
+    atomic increment and decrement) and these run every step: reference counting was ~33 % of
+    a diagnosis simulation's samples under ``perf``, ~14 % without these views and the hook's
+    (the same floats)."""
     wq, wv = ints[I_WQ], ints[I_WV]
     if abs(qvel[wv]) > STICK_RAD_S:
         return False
     mL, J, phi = P[P_M] * P[P_L], P[P_J], qpos[wq]
-    a0 = inertial_load(mL, J, row[T_FX], row[T_FY], row[T_WDZ], phi)
-    a_prev = inertial_load(mL, J, prev[T_FX], prev[T_FY], prev[T_WDZ], phi)
+    a0 = inertial_load(mL, J, table[j + 1, T_FX], table[j + 1, T_FY], table[j + 1, T_WDZ], phi)
+    a_prev = inertial_load(mL, J, table[j, T_FX], table[j, T_FY], table[j, T_WDZ], phi)
     hold, bias = STICK_MARGIN * frictionloss[wv], qfrc_applied[wv]
     return abs(a0 + bias) <= hold and abs(2.0 * a0 - a_prev + bias) <= hold
 
