@@ -103,7 +103,10 @@ POST, PRE = 1, 2
 N_SLOTS = len(DRIVE_SLOTS)
 
 
-@njit(cache=True)
+# Inlined (numba's inline="always") at its one call in run_steps: a call would take and drop a
+# reference on each of its 13 arrays every step (atomic operations; ~16 % of a diagnosis
+# simulation under perf; the same floats bit for bit, and no longer to compile).
+@njit(cache=True, inline="always")
 def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss,
          S, P, vlog, jlog, trace):
     """POST: the step of table[row - 1] just ended; PRE: table[row] is next (rows read by index:
@@ -194,15 +197,15 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
     prescribed, so the stuck weight's state at the end of the step is known (same angle,
     rate 0) and the next step's hook resets the drive joints.
     """
-    args = (table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss, S, P, vlog, jlog, trace)
     base = dflags[0] & ~SENSOR_OFF
-    hook(1, PRE | (POST if post_first else 0), *args)
-    for j in range(n):
-        if j > 0:
-            hook(j + 1, POST | PRE, *args)
-            if S[S_FAIL] != 0.0:
-                dflags[0] = base
-                return
+    for j in range(n + 1):  # the hook before step j (and after step j - 1), and after the last
+        if j < n or post_last:
+            hook(j + 1, (POST if j > 0 or post_first else 0) | (PRE if j < n else 0), table, ints, cf, qpos, qvel,
+                 qfrc_applied, qfrc_constraint, frictionloss, S, P, vlog, jlog, trace)
+        if j == n:
+            break
+        if j > 0 and S[S_FAIL] != 0.0:
+            break
         if ints[I_STICK] and sticks(table, j, ints, qpos, qvel, qfrc_applied, frictionloss, P):
             _skip_step(table, j + 1, ints, cf[C_DT], qpos, qvel)
             continue
@@ -210,8 +213,6 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
         dflags[0] = base if every > 0 and (ints[I_K] + 1) % every == 0 else base | SENSOR_OFF
         step(mp, dp)
     dflags[0] = base
-    if post_last:
-        hook(n + 1, POST, *args)
 
 
 @njit(cache=True)
