@@ -40,7 +40,7 @@ from mgs_mj.physics.layout import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # at its one call: see mgs_mj.sim.coupling.hook
 def update_jump(S, P, t: float, alpha: float, alphad: float, h: float, jlog) -> None:
     """Advance the detector by one rotor sub-step ending at time t [s]."""
     p = P[P_POLES]

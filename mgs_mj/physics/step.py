@@ -171,7 +171,7 @@ def rotor_substep_cap(S, P) -> float:
     return max(P[P_H], RINGDOWN_SUBSTEP_S)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # at its one call: see mgs_mj.sim.coupling.hook
 def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt: float,
                    vlog, jlog) -> None:
     """Advance the mechanism state S over one rigid-body step of dt [s].
@@ -234,7 +234,7 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
         S[S_FAIL], S[S_FAIL_T] = FAIL_OVERSPEED, S[S_T]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # at its one call: see mgs_mj.sim.coupling.hook
 def _sample_voltage(S, P, t0: float, h: float, v0: float, v1: float, vlog) -> None:
     """Write the grid samples falling in (t0, t0 + h], interpolated from v0 to v1."""
     vdt = P[P_VDT]

@@ -105,7 +105,8 @@ N_SLOTS = len(DRIVE_SLOTS)
 
 # Inlined (numba's inline="always") at its one call in run_steps: a call would take and drop a
 # reference on each of its 13 arrays every step (atomic operations; ~16 % of a diagnosis
-# simulation under perf; the same floats bit for bit, and no longer to compile).
+# simulation under perf; the same floats bit for bit, and no longer to compile). So are
+# mechanism_step in it and the jump detector and voltage sampler in that (~5 % more).
 @njit(cache=True, inline="always")
 def hook(row, flags, table, ints, cf, qpos, qvel, qfrc_applied, qfrc_constraint, frictionloss,
          S, P, vlog, jlog, trace):

@@ -53,9 +53,9 @@ def load_model(scene: str, params: Params, timestep: float, display: bool = True
 
     ``display=False``: the physics alone, for runs nobody watches live (:func:`mgs_mj.sim.simulate.run`;
     a video replays the run's trace in a displayed model): without the bodies of
-    :data:`DISPLAY_JOINTS` and without geoms (all visual, contacts disabled; every body's
-    inertia is explicit), which makes ``mj_step`` ~15 % cheaper
-    (``python experiments/paired_timing.py``). Their masses (1e-4 and 1e-5 kg on the housing)
+    :data:`DISPLAY_JOINTS`, without geoms (all visual, contacts disabled; every body's
+    inertia is explicit), cameras and lights, and without MuJoCo's island search, which makes
+    ``mj_step`` ~15 % cheaper (``python experiments/paired_timing.py``). Their masses (1e-4 and 1e-5 kg on the housing)
     are gone from the drive's inertia, which the drive prescribes anyway."""
     values = tuple(float(getattr(params, f)) for f in MODEL_FIELDS)
     return copy.copy(_compiled(scene, float(timestep), values, bool(display)))
@@ -68,19 +68,19 @@ def _compiled(scene: str, timestep: float, values: tuple[float, ...], display: b
 
 
 def _physics_only(spec: mujoco.MjSpec) -> None:
-    """Remove the display bodies and every geom from ``spec`` (see :func:`load_model`)."""
+    """Remove the display bodies, every geom, camera and light from ``spec`` and turn off
+    MuJoCo's constraint islands (one friction row here) (see :func:`load_model`)."""
     for name in DISPLAY_JOINTS:
         spec.delete(spec.joint(name).parent)
-    for geom in list(spec.geoms):
-        spec.delete(geom)
+    for el in list(spec.geoms) + list(spec.cameras) + list(spec.lights):
+        spec.delete(el)
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
 
 
 def _compile(scene: str, params: Params, timestep: float, display: bool = True) -> mujoco.MjModel:
     """Compile ``scene`` with ``params`` and rigid-body ``timestep`` [s] (``display``: see :func:`load_model`)."""
     spec = mujoco.MjSpec.from_file(str(scene_path(scene)))
     spec.option.timestep = timestep
-    if not display:
-        _physics_only(spec)
     weight = spec.body("weight")
     weight.mass = params.m_kg
     weight.ipos = [params.L_m, 0.0, 0.0]
@@ -94,4 +94,6 @@ def _compile(scene: str, params: Params, timestep: float, display: bool = True) 
         closeup = spec.camera("closeup")  # the camera rides with the housing wherever the arm puts it
         closeup.pos = [closeup.pos[0], closeup.pos[1], -params.arm_length_m]
         spec.option.gravity = [0.0, 0.0, -params.g_m_s2]
+    if not display:
+        _physics_only(spec)
     return spec.compile()

@@ -95,7 +95,7 @@ def test_the_physics_only_model_keeps_the_dynamics_and_drops_the_display(scene):
     they remain, and the same IMU site and sensors."""
     p = Params.nominal()
     full, bare = mdl.load_model(scene, p, 1e-3), mdl.load_model(scene, p, 1e-3, display=False)
-    assert bare.ngeom == 0 and bare.nv == full.nv - len(mdl.DISPLAY_JOINTS)
+    assert bare.ngeom == bare.ncam == bare.nlight == 0 and bare.nv == full.nv - len(mdl.DISPLAY_JOINTS)
     for name in mdl.DISPLAY_JOINTS:
         assert mujoco.mj_name2id(bare, mujoco.mjtObj.mjOBJ_JOINT, name) == -1
     for body in ("housing", "weight"):
