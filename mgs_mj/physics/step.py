@@ -171,7 +171,7 @@ def rotor_substep_cap(S, P) -> float:
     return max(P[P_H], RINGDOWN_SUBSTEP_S)
 
 
-@njit(cache=True, inline="always")  # at its one call: see mgs_mj.sim.coupling.hook
+@njit(cache=True, inline="always")  # into the step loop's hook: see mgs_mj.sim.coupling.hook
 def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt: float,
                    vlog, jlog) -> None:
     """Advance the mechanism state S over one rigid-body step of dt [s].
