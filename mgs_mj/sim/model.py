@@ -51,12 +51,13 @@ def load_model(scene: str, params: Params, timestep: float, display: bool = True
     :data:`MODEL_FIELDS` and ``display`` (compiling costs ~6 ms, copying < 1 ms: sweeps and fits
     run many short simulations of one model).
 
-    ``display=False``: the physics alone, for runs nobody watches live (:func:`mgs_mj.sim.simulate.run`;
-    a video replays the run's trace in a displayed model): without the bodies of
-    :data:`DISPLAY_JOINTS`, without geoms (all visual, contacts disabled; every body's
-    inertia is explicit), cameras and lights, and without MuJoCo's island search, which makes
-    ``mj_step`` ~15 % cheaper (``python experiments/paired_timing.py``). Their masses (1e-4 and 1e-5 kg on the housing)
-    are gone from the drive's inertia, which the drive prescribes anyway."""
+    ``display=False``: the physics alone, for runs nobody watches live
+    (:func:`mgs_mj.sim.simulate.run`; a video replays the run's trace in a displayed model):
+    without the bodies of :data:`DISPLAY_JOINTS`, without geoms (all visual, contacts disabled;
+    every body's inertia is explicit), cameras and lights, and without MuJoCo's island search,
+    which makes ``mj_step`` ~15 % cheaper (a one-off timing; docs/diagnosis.md, "What one
+    simulation costs"). The display bodies' masses (1e-4 and 1e-5 kg on the housing) are gone
+    from the drive's inertia, which the drive prescribes anyway."""
     values = tuple(float(getattr(params, f)) for f in MODEL_FIELDS)
     return copy.copy(_compiled(scene, float(timestep), values, bool(display)))
 
