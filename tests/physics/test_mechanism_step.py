@@ -7,7 +7,7 @@ import pytest
 
 from mgs_mj.params import Params
 from mgs_mj.physics import layout
-from mgs_mj.physics.step import mechanism_step, rotor_substep_cap, weight_band
+from mgs_mj.physics.step import mechanism_step, reversal_kick, rotor_substep_cap, weight_band
 
 
 def _wind(load_ohm, rate=0.5, t_end=20.0, dt=5e-4):
@@ -108,3 +108,27 @@ def test_the_rotor_sub_step_cap_lets_only_a_slow_swing_in_its_well_take_ring_dow
     assert rotor_substep_cap(S, P) == layout.RINGDOWN_SUBSTEP_S
     S, P = _ringing(0.0, 10.0, h=2e-4)
     assert rotor_substep_cap(S, P) == 2e-4
+
+
+# ---- reversal_kick: the friction of a step in which the weight turns ----------------------------
+J, FL, DT = 4.34e-7, 7.5e-5, 1e-3  # the nominal weight's inertia about its hinge [kg m^2], T_c [N m], step [s]
+
+
+def test_a_stop_and_a_start_from_rest_stay_mujocos():
+    # a slow weight the smooth torque cannot turn: MuJoCo stopped it (v1 = 0, |f_c| < fl)
+    assert reversal_kick(0.01, 0.0, -J * 0.01 / DT, FL, J, 0.0, DT) == (0.0, -J * 0.01 / DT)
+    assert reversal_kick(0.0, 0.3, -FL, FL, J, 0.0, DT) == (0.3, -FL)  # from rest: nothing turned
+
+
+def test_a_weight_that_turns_late_in_the_step_keeps_the_old_directions_friction():
+    """v0 = 0.05 rad/s under a smooth torque of -3 T_c: with the old direction's friction (-T_c)
+    the rate change over the step is -4 T_c dt / J = -0.69 rad/s, so the rate at the step's start
+    time, v0 + dv1 / 2, is already negative: the new direction's friction (+T_c) stands, as MuJoCo
+    applied it. At v0 = 0.5 rad/s the weight has not turned by then: the old direction's friction
+    acts over the whole step, the end rate 2 T_c dt / J lower than MuJoCo's."""
+    tau = -3 * FL
+    for v0, switched in ((0.05, True), (0.5, False)):
+        v1 = v0 + DT * (tau + FL) / J  # MuJoCo: the end rate is negative, friction +T_c
+        v, f = reversal_kick(v0, v1, FL, FL, J, 0.0, DT)
+        assert f == (FL if switched else -FL)
+        assert v == pytest.approx(v1 if switched else v1 - 2 * FL * DT / J, rel=1e-12)
