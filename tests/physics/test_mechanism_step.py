@@ -121,14 +121,16 @@ def test_a_stop_and_a_start_from_rest_stay_mujocos():
 
 
 def test_a_weight_that_turns_late_in_the_step_keeps_the_old_directions_friction():
-    """v0 = 0.05 rad/s under a smooth torque of -3 T_c: with the old direction's friction (-T_c)
-    the rate change over the step is -4 T_c dt / J = -0.69 rad/s, so the rate at the step's start
-    time, v0 + dv1 / 2, is already negative: the new direction's friction (+T_c) stands, as MuJoCo
-    applied it. At v0 = 0.5 rad/s the weight has not turned by then: the old direction's friction
-    acts over the whole step, the end rate 2 T_c dt / J lower than MuJoCo's."""
-    tau = -3 * FL
-    for v0, switched in ((0.05, True), (0.5, False)):
-        v1 = v0 + DT * (tau + FL) / J  # MuJoCo: the end rate is negative, friction +T_c
+    """A smooth torque of -5 T_c on a weight turning forward: MuJoCo ends the step at a negative
+    rate with the new direction's friction, +T_c. With the old direction's (-T_c) the step's rate
+    change is dv1 = -6 T_c dt / J = -1.04 rad/s. From v0 = 0.1 rad/s the rate at the step's start
+    time, v0 + dv1 / 2, is already negative: MuJoCo's friction stands. From v0 = 0.6 rad/s
+    (MuJoCo's end rate still negative, -0.09 rad/s) the weight has not turned by then: the old
+    direction's friction acts over the whole step, the end rate 2 T_c dt / J lower than MuJoCo's."""
+    tau = -5 * FL
+    for v0, switched in ((0.1, True), (0.6, False)):
+        v1 = v0 + DT * (tau + FL) / J  # MuJoCo's end rate, friction +T_c
+        assert v1 < 0.0
         v, f = reversal_kick(v0, v1, FL, FL, J, 0.0, DT)
         assert f == (FL if switched else -FL)
         assert v == pytest.approx(v1 if switched else v1 - 2 * FL * DT / J, rel=1e-12)
