@@ -203,9 +203,7 @@ def run_steps(step, mp, dp, n, post_first, post_last, table, ints, cf, qpos, qve
         if j < n or post_last:
             hook(j + 1, (POST if j > 0 or post_first else 0) | (PRE if j < n else 0), table, ints, cf, qpos, qvel,
                  qfrc_applied, qfrc_constraint, frictionloss, S, P, vlog, jlog, trace)
-        if j == n:
-            break
-        if j > 0 and S[S_FAIL] != 0.0:
+        if j == n or (j > 0 and S[S_FAIL] != 0.0):  # the last hook ran, or a guard tripped
             break
         if ints[I_STICK] and sticks(table, j, ints, qpos, qvel, qfrc_applied, frictionloss, P):
             _skip_step(table, j + 1, ints, cf[C_DT], qpos, qvel)

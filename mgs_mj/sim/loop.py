@@ -61,7 +61,7 @@ def joint_addresses(m: mujoco.MjModel, d: mujoco.MjData, drive_names: tuple[str,
     absent = (-1, -1)
     addr = {"weight": qv(mdl.WEIGHT_JOINT)}
     addr.update({role: qv(name) if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0 else absent
-                 for role, name in (("rotor", mdl.ROTOR_JOINT), ("barrel", mdl.BARREL_JOINT))})
+                 for role, name in mdl.DISPLAY_ROLES.items()})
     addr.update({name: qv(name) for name in drive_names})
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))

@@ -41,8 +41,10 @@ MODEL_FIELDS = ("m_kg", "L_m", "I_cm_kg_m2", "b_m_Nms", "T_c_Nm", "arm_length_m"
 """The parameters the MJCF carries (the rest act in the compiled hook)."""
 
 
-DISPLAY_JOINTS = (ROTOR_JOINT, BARREL_JOINT)
-"""The joints that only show the mechanism's state (the hook writes their angles; no physics)."""
+DISPLAY_ROLES = {"rotor": ROTOR_JOINT, "barrel": BARREL_JOINT}
+"""The joints that only show the mechanism's state, by the hook's name for them (the hook
+writes the rotor angle alpha and the spring angle beta into them; no physics)."""
+DISPLAY_JOINTS = tuple(DISPLAY_ROLES.values())
 
 
 def load_model(scene: str, params: Params, timestep: float, display: bool = True) -> mujoco.MjModel:
