@@ -7,9 +7,12 @@ the same kind of pool at the legacy step (:data:`mgs_mj.sim.simulate.LEGACY_STEP
 1-kHz trace, as the sweep ran before). With ``--accuracy`` it also runs every point
 against a 4x finer step, for the default and for the legacy step, and prints the points
 whose mean power differs by more than 1 % (of the finer step's, plus a 10-nW floor: the
-zero-jump runs' rotor creep is nanowatts) or whose jump count differs.
+zero-jump runs' rotor creep is nanowatts) or whose jump count differs. With ``--jitter SEED
+...`` it checks the default step so on grids whose every point has its frequency and amplitude
+moved by a seeded uniform +-1 %: how often a point that is not one of the 48 misses (a point
+near a switch between two kinds of jump misses at every step; ``experiments/grid_outlier.py``).
 
-    python experiments/bench_grid.py [--workers 2] [--accuracy]
+    python experiments/bench_grid.py [--workers 2] [--accuracy] [--jitter SEED ...]
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import argparse
 import itertools
 import tempfile
 import time
+
+import numpy as np
 
 from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params
@@ -43,35 +48,57 @@ def _one(job) -> tuple[float, int]:
     return res.mean_power_W, res.n_jumps
 
 
-def _mapped(step: dict, workers: int) -> tuple[float, list]:
-    """Wall [s] (pool start-up included) and results of the grid at ``step``."""
+JITTER = 0.01
+"""The relative half-width of ``--jitter``'s uniform moves of each point's frequency and amplitude."""
+
+
+def jittered(seed: int) -> list[tuple[float, float, float, str]]:
+    """The grid's points with frequency and amplitude each times 1 + U(-JITTER, JITTER) (seeded)."""
+    rng = np.random.default_rng(seed)
+    return [(f * (1 + rng.uniform(-JITTER, JITTER)), a * (1 + rng.uniform(-JITTER, JITTER)), r, d)
+            for f, a, r, d in POINTS]
+
+
+def _mapped(step: dict, workers: int, points: list = POINTS) -> tuple[float, list]:
+    """Wall [s] (pool start-up included) and results of the grid's ``points`` at ``step``."""
     t0 = time.perf_counter()
     ex, close = open_executor(workers)
     try:
-        out = list(ex.map(_one, [(p, step) for p in POINTS]))
+        out = list(ex.map(_one, [(p, step) for p in points]))
     finally:
         close()
     return time.perf_counter() - t0, out
 
 
-def _accuracy(name: str, step: dict, workers: int) -> None:
-    """Print the points where ``step`` and a 4x finer step disagree."""
+def _accuracy(name: str, step: dict, workers: int, points: list = POINTS) -> list:
+    """Print the ``points`` where ``step`` and a 4x finer step disagree; return those points."""
     fine = {k: v / 4 for k, v in step.items() if k in ("timestep", "rotor_substep")}
-    _, coarse = _mapped(step, workers)
-    _, finer = _mapped({**step, **fine}, workers)
-    off = [(p, a, b) for p, a, b in zip(POINTS, coarse, finer, strict=True)
+    _, coarse = _mapped(step, workers, points)
+    _, finer = _mapped({**step, **fine}, workers, points)
+    off = [(p, a, b) for p, a, b in zip(points, coarse, finer, strict=True)
            if abs(a[0] - b[0]) > 0.01 * b[0] + FLOOR_W or a[1] != b[1]]
     worst = max(abs(a[0] - b[0]) / b[0] for a, b in zip(coarse, finer, strict=True) if b[1] > 0)
-    print(f"accuracy, {name} step vs 4x finer: {len(POINTS) - len(off)}/{len(POINTS)} points within 1 % "
+    print(f"accuracy, {name} step vs 4x finer: {len(points) - len(off)}/{len(points)} points within 1 % "
           f"and the same jump count; worst power difference where jumps happen {100 * worst:.2f} %")
     for (f, a, load, d), (p, n), (q, m) in off:
-        print(f"    {f:g} Hz {a:g} deg {load:g} ohm {d}: {p * 1e6:.3f} vs {q * 1e6:.3f} uW, {n} vs {m} jumps")
+        print(f"    {f:.4g} Hz {a:.4g} deg {load:g} ohm {d}: {p * 1e6:.3f} vs {q * 1e6:.3f} uW, {n} vs {m} jumps")
+    return [p for p, _, _ in off]
+
+
+def _jitter(seeds: list[int], workers: int) -> None:
+    """The default step's accuracy on the jittered grids of ``seeds``, and the misses by damping."""
+    missed = [p for s in seeds for p in _accuracy(f"default (jitter seed {s})", DEFAULT_STEP, workers, jittered(s))]
+    by = {d: sum(1 for p in missed if p[3] == d) for d in DAMPINGS}
+    print(f"jittered grids: {len(missed)} of {len(seeds) * len(POINTS)} points miss ("
+          + ", ".join(f"{d} {n}" for d, n in by.items()) + ")")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--accuracy", action="store_true", help="also check every point against a 4x finer step")
+    ap.add_argument("--jitter", type=int, nargs="+", metavar="SEED",
+                    help="also check the default step on grids jittered by +-1 %% with these seeds")
     args = ap.parse_args()
     specs = grid([BenchExcitation(f, a) for f in FREQS for a in AMPS], LOADS, DAMPINGS, duration_s=40.0)
     with tempfile.TemporaryDirectory() as tmp:
@@ -84,6 +111,8 @@ def main() -> int:
     if args.accuracy:
         _accuracy("default", DEFAULT_STEP, args.workers)
         _accuracy("legacy", LEGACY_STEP, args.workers)
+    if args.jitter:
+        _jitter(args.jitter, args.workers)
     return 0
 
 
