@@ -82,7 +82,6 @@ from mgs_mj.motion.excitation import BenchExcitation
 from mgs_mj.params import Params
 from mgs_mj.physics import layout
 from mgs_mj.physics.generator import load_voltage as _load_voltage
-from mgs_mj.physics.generator import rotor_constants as _rotor_constants
 from mgs_mj.physics.weight import rest_angle
 from mgs_mj.sim import model as mdl
 from mgs_mj.sim.coupling import I_K, I_NTR, I_TREVERY
@@ -401,7 +400,7 @@ def _observe(out, qpos, qvel, sensordata, S, P, mx, ix, field):
     out[_O_PHI], out[_O_PHID] = qpos[ix[_IX_WQ]], qvel[ix[_IX_WV]]
     out[_O_EDGE], out[_O_OFFSET] = S[layout.S_EDGE], S[layout.S_PHI] - S[layout.S_C]
     out[_O_WIND], out[_O_ALPHAD] = S[layout.S_BETA] - P[layout.P_ETA2] * S[layout.S_ALPHA], S[layout.S_ALPHAD]
-    out[_O_V] = _load_voltage(S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], _rotor_constants(P))
+    out[_O_V] = _load_voltage(S[layout.S_ALPHA], S[layout.S_ALPHAD], S[layout.S_I], P)
     out[_O_E], out[_O_NJ] = S[layout.S_ELOAD], S[layout.S_NJ]
     out[_O_FIELD], out[_O_MISSED] = field, mx[X_MISSED]
 

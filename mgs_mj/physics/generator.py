@@ -12,7 +12,6 @@ well-to-well detent imbalance T_d = -T_D (1 + e cos p alpha) sin 2 p alpha.
 """
 
 import math
-from typing import NamedTuple
 
 from numba import njit
 
@@ -73,85 +72,59 @@ def emf(alpha: float, alphad: float, p: float, Phi: float) -> float:
     return p * Phi * math.sin(p * alpha) * alphad
 
 
-class RotorConstants(NamedTuple):
-    """The parameters of eq. (12) and the load that the rotor's RK4 reads, as floats passed by
-    value: an array argument costs numba an atomic reference increment and decrement per call
-    (four derivative calls per sub-step), which ``perf`` found among a simulation's hot spots."""
-    poles: float  # p, pole pairs
-    k: float  # spring stiffness [N m/rad]
-    eta2: float  # spring-to-rotor gear ratio
-    phi: float  # Phi_max [Wb]
-    r_c: float  # coil resistance [ohm]
-    r_l: float  # load resistance [ohm]
-    l_c: float  # coil inductance [H] (0: the paper's model)
-    b_gt: float  # rotor viscous drag [N m s/rad]
-    b_gt2: float  # rotor quadratic drag [N m s^2/rad^2]
-    t_cgt: float  # rotor dry friction [N m]
-    t_d: float  # detent amplitude T_D [N m]
-    d_asym: float  # detent well imbalance
-    i_gt: float  # rotor inertia I_gt [kg m^2]
-
-
 @njit(cache=True)
-def rotor_constants(P) -> RotorConstants:
-    """:class:`RotorConstants` from a packed parameter array (:func:`~mgs_mj.physics.layout.pack_params`)."""
-    return RotorConstants(P[P_POLES], P[P_K], P[P_ETA2], P[P_PHI], P[P_RC], P[P_RL], P[P_LC], P[P_BGT],
-                          P[P_BGT2], P[P_TCGT], P[P_TD], P[P_DASYM], P[P_IGT])
-
-
-@njit(cache=True)
-def rotor_derivs(alpha: float, alphad: float, i: float, beta: float, g: RotorConstants):
+def rotor_derivs(alpha: float, alphad: float, i: float, beta: float, P):
     """Right side of eq. (12) (and of the coil current with inductance).
 
-    ``i`` is the coil current [A], used only when g.l_c > 0; otherwise the current
+    ``i`` is the coil current [A], used only when P[P_LC] > 0; otherwise the current
     is e / (R_c + R_l). Returns (alphadd [rad/s^2], di/dt [A/s], load power [W],
     coil power [W], rotor mechanical loss [W], spring moment tau_s [N m], current [A]).
     """
-    p = g.poles
-    tau_s = spring_torque(beta, alpha, g.k, g.eta2)
+    p = P[P_POLES]
+    tau_s = spring_torque(beta, alpha, P[P_K], P[P_ETA2])
     s, c = math.sin(p * alpha), math.cos(p * alpha)
-    kphi = p * g.phi * s
-    r_tot = g.r_c + g.r_l
+    kphi = p * P[P_PHI] * s
+    r_tot = P[P_RC] + P[P_RL]
     didt = 0.0
-    if g.l_c > 0.0:
-        didt = (kphi * alphad - r_tot * i) / g.l_c
+    if P[P_LC] > 0.0:
+        didt = (kphi * alphad - r_tot * i) / P[P_LC]
     else:
         i = kphi * alphad / r_tot
     t_em = -kphi * i
-    drag = g.b_gt * alphad
-    if g.b_gt2 != 0.0:  # extensions off (the paper's model): the same sum bit for bit, no tanh
-        drag += g.b_gt2 * alphad * abs(alphad)
-    if g.t_cgt != 0.0:
-        drag += g.t_cgt * math.tanh(alphad / COULOMB_SMOOTH_RAD_S)
-    t_d = detent_torque_sc(s, c, g.t_d, g.d_asym)
-    acc = (g.eta2 * tau_s + t_em + t_d - drag) / g.i_gt
-    return acc, didt, g.r_l * i * i, g.r_c * i * i, drag * alphad, tau_s, i
+    drag = P[P_BGT] * alphad
+    if P[P_BGT2] != 0.0:  # extensions off (the paper's model): the same sum bit for bit, no tanh
+        drag += P[P_BGT2] * alphad * abs(alphad)
+    if P[P_TCGT] != 0.0:
+        drag += P[P_TCGT] * math.tanh(alphad / COULOMB_SMOOTH_RAD_S)
+    t_d = detent_torque_sc(s, c, P[P_TD], P[P_DASYM])
+    acc = (P[P_ETA2] * tau_s + t_em + t_d - drag) / P[P_IGT]
+    return acc, didt, P[P_RL] * i * i, P[P_RC] * i * i, drag * alphad, tau_s, i
 
 
 @njit(cache=True)
-def load_voltage(alpha: float, alphad: float, i: float, g: RotorConstants) -> float:
+def load_voltage(alpha: float, alphad: float, i: float, P) -> float:
     """Voltage across the load resistor, R_l i [V] (eq. (14): P = v^2 / R_l)."""
-    if g.l_c > 0.0:
-        return g.r_l * i
-    return g.r_l * emf(alpha, alphad, g.poles, g.phi) / (g.r_c + g.r_l)
+    if P[P_LC] > 0.0:
+        return P[P_RL] * i
+    return P[P_RL] * emf(alpha, alphad, P[P_POLES], P[P_PHI]) / (P[P_RC] + P[P_RL])
 
 
 @njit(cache=True)
-def rotor_rk4(alpha: float, alphad: float, i: float, beta0: float, dbeta_dt: float, h: float, g: RotorConstants):
+def rotor_rk4(alpha: float, alphad: float, i: float, beta0: float, dbeta_dt: float, h: float, P):
     """One classical RK4 step of eq. (12) over h [s], the spring end moving linearly
     beta(t) = beta0 + dbeta_dt t, with the power terms integrated as extra states
-    (so the energy audit is as accurate as the motion); ``g`` from :func:`rotor_constants`.
+    (so the energy audit is as accurate as the motion).
 
     Returns (alpha, alphad, i, load J, coil J, rotor mechanical loss J, spring work J),
     energies over the step; spring work is the integral of tau_s dbeta.
     """
-    a1, d1, pl1, pc1, pv1, ts1, _ = rotor_derivs(alpha, alphad, i, beta0, g)
+    a1, d1, pl1, pc1, pv1, ts1, _ = rotor_derivs(alpha, alphad, i, beta0, P)
     x2, v2, i2 = alpha + 0.5 * h * alphad, alphad + 0.5 * h * a1, i + 0.5 * h * d1
-    a2, d2, pl2, pc2, pv2, ts2, _ = rotor_derivs(x2, v2, i2, beta0 + 0.5 * h * dbeta_dt, g)
+    a2, d2, pl2, pc2, pv2, ts2, _ = rotor_derivs(x2, v2, i2, beta0 + 0.5 * h * dbeta_dt, P)
     x3, v3, i3 = alpha + 0.5 * h * v2, alphad + 0.5 * h * a2, i + 0.5 * h * d2
-    a3, d3, pl3, pc3, pv3, ts3, _ = rotor_derivs(x3, v3, i3, beta0 + 0.5 * h * dbeta_dt, g)
+    a3, d3, pl3, pc3, pv3, ts3, _ = rotor_derivs(x3, v3, i3, beta0 + 0.5 * h * dbeta_dt, P)
     x4, v4, i4 = alpha + h * v3, alphad + h * a3, i + h * d3
-    a4, d4, pl4, pc4, pv4, ts4, _ = rotor_derivs(x4, v4, i4, beta0 + h * dbeta_dt, g)
+    a4, d4, pl4, pc4, pv4, ts4, _ = rotor_derivs(x4, v4, i4, beta0 + h * dbeta_dt, P)
     w = h / 6.0
     alpha_n = alpha + w * (alphad + 2.0 * v2 + 2.0 * v3 + v4)
     alphad_n = alphad + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)

@@ -37,7 +37,6 @@ from mgs_mj.physics.generator import (
     detent_stiffness_sc,
     detent_torque_sc,
     load_voltage,
-    rotor_constants,
     rotor_rk4,
 )
 from mgs_mj.physics.jumps import update_jump
@@ -214,18 +213,17 @@ def mechanism_step(S, P, phi: float, phid: float, A: float, tau_mech: float, dt:
     h = dt / n
     rate = dbeta / dt
     alpha, alphad, beta, cur = S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I]
-    g = rotor_constants(P)
-    v0 = load_voltage(alpha, alphad, cur, g)
+    v0 = load_voltage(alpha, alphad, cur, P)
     for i in range(n):
         t0 = S[S_T] + i * h
         b0 = beta + rate * i * h
-        alpha, alphad, cur, e_l, e_c, e_v, w_s = rotor_rk4(alpha, alphad, cur, b0, rate, h, g)
+        alpha, alphad, cur, e_l, e_c, e_v, w_s = rotor_rk4(alpha, alphad, cur, b0, rate, h, P)
         S[S_ELOAD] += e_l
         S[S_ECOIL] += e_c
         S[S_ERV] += e_v
         S[S_WSPR] += w_s
         update_jump(S, P, t0 + h, alpha, alphad, h, jlog)
-        v1 = load_voltage(alpha, alphad, cur, g)
+        v1 = load_voltage(alpha, alphad, cur, P)
         _sample_voltage(S, P, t0, h, v0, v1, vlog)
         v0 = v1
     S[S_ALPHA], S[S_ALPHAD], S[S_BETA], S[S_I] = alpha, alphad, beta + dbeta, cur

@@ -15,7 +15,6 @@ from mgs_mj.physics.generator import (
     detent_torque_sc,
     emf,
     load_voltage,
-    rotor_constants,
     rotor_energy,
     rotor_rk4,
 )
@@ -30,7 +29,7 @@ def _P(**kw):
 def _spin(P, alpha, alphad, beta, t_end, h, i=0.0):
     e = np.zeros(4)
     for _ in range(int(round(t_end / h))):
-        alpha, alphad, i, *de = rotor_rk4(alpha, alphad, i, beta, 0.0, h, rotor_constants(P))
+        alpha, alphad, i, *de = rotor_rk4(alpha, alphad, i, beta, 0.0, h, P)
         e += de
     return alpha, alphad, i, e
 
@@ -83,7 +82,7 @@ def test_one_release_books_every_joule(ext):
 
 def test_spring_work_quadrature_is_exact_for_a_fixed_rotor():
     P = _P(I_gt_kg_m2=1e6)  # a rotor too heavy to move
-    _, _, _, _, _, _, w = rotor_rk4(0.0, 0.0, 0.0, 1.0, 2.0, 0.5, rotor_constants(P))
+    _, _, _, _, _, _, w = rotor_rk4(0.0, 0.0, 0.0, 1.0, 2.0, 0.5, P)
     # integral of k (beta0 + 2 t) d(beta) over beta 1 -> 2 with the rotor still
     assert math.isclose(w, P[layout.P_K] * (2.0**2 - 1.0**2) / 2, rel_tol=1e-6)
 
@@ -91,7 +90,7 @@ def test_spring_work_quadrature_is_exact_for_a_fixed_rotor():
 def test_load_voltage_is_the_divider_of_the_emf():
     P = _P()
     e = emf(0.3, 500.0, 7, 7e-4)
-    assert math.isclose(load_voltage(0.3, 500.0, 0.0, rotor_constants(P)), e * 1200 / 1520)
+    assert math.isclose(load_voltage(0.3, 500.0, 0.0, P), e * 1200 / 1520)
 
 
 ROTOR_XML = """
