@@ -8,7 +8,7 @@ the same kind of pool at the legacy step (:data:`mgs_mj.sim.simulate.LEGACY_STEP
 against a 4x finer step, for the default and for the legacy step, and prints the points
 whose mean power differs by more than 1 % (of the finer step's, plus a 10-nW floor: the
 zero-jump runs' rotor creep is nanowatts) or whose jump count differs. With ``--jitter SEED
-...`` it checks the default step so on grids whose every point has its frequency and amplitude
+...`` it checks the default step the same way on grids whose every point has its frequency and amplitude
 moved by a seeded uniform +-1 %: how often a point that is not one of the 48 misses (a point
 near a switch between two kinds of jump misses at every step; ``experiments/grid_outlier.py``).
 
